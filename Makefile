@@ -1,0 +1,36 @@
+# sgpgrid: `make install`, `make test`, `make run`, `make bench`.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: install test lint format run bench clean
+
+install: $(STAMP)
+
+# The venv is rebuilt only when the project's dependencies change.
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev,dask]'
+	touch $(STAMP)
+
+lint: install
+	$(VENV)/bin/ruff check sgpgrid tests benchmarks
+	$(VENV)/bin/ruff format --check sgpgrid tests benchmarks
+
+format: install
+	$(VENV)/bin/ruff format sgpgrid tests benchmarks
+	$(VENV)/bin/ruff check --fix sgpgrid tests benchmarks
+
+test: lint
+	$(PY) -m pytest -q
+
+run: install
+	$(VENV)/bin/sgpgrid run configs/quick.yaml
+
+bench: install
+	$(PY) -m benchmarks $(BENCH_ARGS)
+
+clean:
+	rm -rf results .pytest_cache build *.egg-info

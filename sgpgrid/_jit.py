@@ -1,0 +1,36 @@
+"""The one place that holds sgpgrid's Numba options.
+
+Kernels are decorated with :func:`serial` or :func:`parallel`. Both are lazy: nothing
+compiles at import, a kernel compiles on its first call.
+
+* ``serial`` kernels are cached on disk and release the GIL, so the chunk executor can run
+  one per thread (a Zarr chunk is the unit of parallel work).
+* ``parallel`` kernels (``prange`` over a batch) are not cached: caching ``parallel=True``
+  functions has crashed elsewhere (SPEC section 8), and they are only used for in-memory
+  batch calls such as ``Mechanism.ik``.
+
+The thread count for both is ``NUMBA_NUM_THREADS`` (Numba reads the environment variable;
+the chunk executor uses the same number of threads).
+"""
+
+from __future__ import annotations
+
+import numba
+
+SERIAL_OPTIONS = {"nopython": True, "nogil": True, "cache": True, "error_model": "numpy"}
+PARALLEL_OPTIONS = {"nopython": True, "nogil": True, "cache": False, "parallel": True}
+
+
+def serial(function):
+    """Compile ``function`` lazily as a cached, GIL-free serial kernel."""
+    return numba.njit(**SERIAL_OPTIONS)(function)
+
+
+def parallel(function):
+    """Compile ``function`` lazily as a multi-threaded (``prange``) kernel."""
+    return numba.njit(**PARALLEL_OPTIONS)(function)
+
+
+def num_threads() -> int:
+    """Threads to use: ``NUMBA_NUM_THREADS`` if set, else the machine's cores."""
+    return int(numba.config.NUMBA_NUM_THREADS)

@@ -1,0 +1,23 @@
+"""The errors sgpgrid raises on bad input. The CLI turns each into a message and exit 2."""
+
+from __future__ import annotations
+
+
+class SgpgridError(Exception):
+    """Base class of every error that is the user's input, not a bug."""
+
+
+class ConfigError(SgpgridError, ValueError):
+    """A malformed or invalid configuration (names the file, the key and what is wrong)."""
+
+
+class StoreError(SgpgridError):
+    """A workspace store that is missing, incomplete or inconsistent."""
+
+
+class ConfigMismatchError(StoreError):
+    """A store written by another configuration."""
+
+
+class GridError(SgpgridError, ValueError):
+    """A pose outside the grid, or an invalid grid."""

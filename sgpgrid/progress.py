@@ -1,0 +1,81 @@
+"""Which chunks of a stage are finished: one small uint8 array per stage in the store.
+
+Only the coordinating thread writes it, after a chunk's data is safely in the store, so a
+run killed at any moment loses at most the chunks in flight (they are redone on resume).
+Zarr's local store writes each file atomically, so the record itself is never torn.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import zarr
+
+from sgpgrid.errors import StoreError
+
+
+class ChunkProgress:
+    """Finished-chunk record of one stage, flushed at most every ``flush_seconds``.
+
+    Parameters
+    ----------
+    group
+        The workspace's root Zarr group.
+    stage
+        Stage name (``"evaluate"``, ``"label_local"`` ...).
+    chunk_grid
+        Number of chunks along each axis of the array the stage writes.
+    """
+
+    def __init__(self, group: zarr.Group, stage: str, chunk_grid: tuple[int, ...], *,
+                 flush_seconds: float = 1.0):
+        self.stage = stage
+        self.flush_seconds = flush_seconds
+        name = f"progress/{stage}"
+        if name in group:
+            self._array = group[name]
+            if tuple(self._array.shape) != tuple(chunk_grid):
+                raise StoreError(f"progress record {name!r} does not match the chunk grid")
+        else:
+            self._array = group.create_array(
+                name, shape=chunk_grid, chunks=chunk_grid, dtype="uint8", fill_value=0,
+                compressors=None,
+            )
+        self._done = np.asarray(self._array[...], dtype=bool)
+        self._last_flush = time.monotonic()
+        self._dirty = False
+
+    @property
+    def done(self) -> np.ndarray:
+        """Boolean array over the chunk grid: True where the chunk is finished."""
+        return self._done
+
+    def is_done(self, index: tuple[int, ...]) -> bool:
+        return bool(self._done[index])
+
+    def pending(self) -> list[tuple[int, ...]]:
+        """Chunk indices not yet finished, in C order."""
+        return [tuple(int(i) for i in idx) for idx in np.argwhere(~self._done)]
+
+    def mark(self, index: tuple[int, ...]) -> None:
+        """Record ``index`` as finished; flush if the last flush is old enough."""
+        self._done[index] = True
+        self._dirty = True
+        if time.monotonic() - self._last_flush >= self.flush_seconds:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._dirty:
+            self._array[...] = self._done.astype(np.uint8)
+            self._dirty = False
+        self._last_flush = time.monotonic()
+
+    def reset(self) -> None:
+        self._done[...] = False
+        self._dirty = True
+        self.flush()
+
+    @property
+    def complete(self) -> bool:
+        return bool(self._done.all())
