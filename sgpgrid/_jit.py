@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numba
 
-SERIAL_OPTIONS = {"nopython": True, "nogil": True, "cache": True, "error_model": "numpy"}
-PARALLEL_OPTIONS = {"nopython": True, "nogil": True, "cache": False, "parallel": True}
+SERIAL_OPTIONS = {"nogil": True, "cache": True, "error_model": "numpy"}
+PARALLEL_OPTIONS = {"nogil": True, "cache": False, "parallel": True}
 
 
 def serial(function):

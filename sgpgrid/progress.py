@@ -26,10 +26,20 @@ class ChunkProgress:
         Stage name (``"evaluate"``, ``"label_local"`` ...).
     chunk_grid
         Number of chunks along each axis of the array the stage writes.
+    payload
+        Width of an int64 record kept per chunk (e.g. cell counts), saved with the flags so
+        that a resumed run still has the figures of the chunks finished before.
     """
 
-    def __init__(self, group: zarr.Group, stage: str, chunk_grid: tuple[int, ...], *,
-                 flush_seconds: float = 1.0):
+    def __init__(
+        self,
+        group: zarr.Group,
+        stage: str,
+        chunk_grid: tuple[int, ...],
+        *,
+        payload: int = 0,
+        flush_seconds: float = 1.0,
+    ):
         self.stage = stage
         self.flush_seconds = flush_seconds
         name = f"progress/{stage}"
@@ -39,10 +49,30 @@ class ChunkProgress:
                 raise StoreError(f"progress record {name!r} does not match the chunk grid")
         else:
             self._array = group.create_array(
-                name, shape=chunk_grid, chunks=chunk_grid, dtype="uint8", fill_value=0,
+                name,
+                shape=chunk_grid,
+                chunks=chunk_grid,
+                dtype="uint8",
+                fill_value=0,
                 compressors=None,
             )
         self._done = np.asarray(self._array[...], dtype=bool)
+        self._data_array = None
+        self._data = np.zeros(tuple(chunk_grid) + (payload,), dtype=np.int64)
+        if payload:
+            data_name = f"{name}_data"
+            if data_name in group:
+                self._data_array = group[data_name]
+                self._data = np.asarray(self._data_array[...], dtype=np.int64)
+            else:
+                self._data_array = group.create_array(
+                    data_name,
+                    shape=self._data.shape,
+                    chunks=self._data.shape,
+                    dtype="int64",
+                    fill_value=0,
+                    compressors=None,
+                )
         self._last_flush = time.monotonic()
         self._dirty = False
 
@@ -58,8 +88,15 @@ class ChunkProgress:
         """Chunk indices not yet finished, in C order."""
         return [tuple(int(i) for i in idx) for idx in np.argwhere(~self._done)]
 
-    def mark(self, index: tuple[int, ...]) -> None:
-        """Record ``index`` as finished; flush if the last flush is old enough."""
+    @property
+    def data(self) -> np.ndarray:
+        """The per-chunk int64 records, shape ``chunk_grid + (payload,)``."""
+        return self._data
+
+    def mark(self, index: tuple[int, ...], data=None) -> None:
+        """Record ``index`` as finished (with its payload); flush if the last flush is old."""
+        if data is not None:
+            self._data[index] = data
         self._done[index] = True
         self._dirty = True
         if time.monotonic() - self._last_flush >= self.flush_seconds:
@@ -67,6 +104,8 @@ class ChunkProgress:
 
     def flush(self) -> None:
         if self._dirty:
+            if self._data_array is not None:  # data first: a flag never precedes its data
+                self._data_array[...] = self._data
             self._array[...] = self._done.astype(np.uint8)
             self._dirty = False
         self._last_flush = time.monotonic()

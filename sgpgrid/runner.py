@@ -1,0 +1,91 @@
+"""Run a configuration: its stages on the store, then its analyses and reports.
+
+The CLI is a thin shell over these functions; library users call the same ones.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from sgpgrid.config import Config
+from sgpgrid.evaluate import evaluate
+from sgpgrid.store import Workspace
+
+
+@dataclass
+class RunResult:
+    """What a run produced: the store, a summary and the files written."""
+
+    workspace: Workspace
+    summary: dict = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+
+
+def config_record(config: Config) -> dict:
+    """The resolved config as recorded in the workspace's attributes."""
+    return {
+        "name": config.name,
+        "source": config.source,
+        "output": str(config.output),
+        "stages": list(config.stages),
+    }
+
+
+def workspace_of(config: Config) -> Workspace:
+    """The config's store (created empty if missing); refuses a store of another config."""
+    return Workspace.create(
+        config.store_path,
+        config.mechanism,
+        config.grid,
+        config.chunks,
+        config=config_record(config),
+    )
+
+
+def evaluate_config(config: Config, **options) -> Workspace:
+    """Stage ``evaluate`` of a config (``sgpgrid evaluate``)."""
+    return evaluate(
+        config.mechanism,
+        config.grid,
+        config.store_path,
+        chunks=config.chunks,
+        config=config_record(config),
+        **options,
+    )
+
+
+def label_config(config: Config, **options) -> Workspace:
+    """Stage ``label`` of a config (``sgpgrid label``); needs a complete evaluation."""
+    from sgpgrid.label import label_workspace
+
+    workspace = workspace_of(config)
+    label_workspace(workspace, **options)
+    return workspace
+
+
+STAGE_FUNCTIONS = {"evaluate": evaluate_config, "label": label_config}
+
+
+def run(config: Config, *, workers=None, progress=True, client=None) -> RunResult:
+    """Run every stage of ``config`` in order; write ``summary.json`` into its output."""
+    timings = {}
+    for stage in config.stages:
+        start = time.perf_counter()
+        STAGE_FUNCTIONS[stage](config, workers=workers, progress=progress, client=client)
+        timings[stage] = round(time.perf_counter() - start, 3)
+    workspace = workspace_of(config)
+    result = RunResult(workspace)
+    result.summary = {
+        "name": config.name,
+        "store": str(config.store_path),
+        "grid": list(config.grid.shape),
+        "seconds": timings,
+        "stages": workspace.stages,
+    }
+    summary_path = config.output / "summary.json"
+    summary_path.write_text(json.dumps(result.summary, indent=2) + "\n")
+    result.files.append(summary_path)
+    return result

@@ -1,0 +1,58 @@
+"""The CLI is a thin shell: evaluate, refuse a foreign store, info, exit codes."""
+
+import json
+
+import numpy as np
+import yaml
+
+from sgpgrid import evaluate_box, load_config, open_workspace
+from sgpgrid.cli import main
+
+
+def small_config(tmp_path, n=7, name="small"):
+    data = {
+        "name": name,
+        "mechanism": {"preset": "paper33"},
+        "grid": {
+            "x": [-3, 3],
+            "y": [-3, 3],
+            "z": [0, 2],
+            "alpha": [-30, 30],
+            "beta": [-30, 30],
+            "gamma": [-30, 30],
+            "n": n,
+        },
+        "output": str(tmp_path / "out"),
+    }
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_evaluate_writes_the_state(tmp_path, capsys):
+    path = small_config(tmp_path)
+    assert main(["evaluate", str(path), "--quiet"]) == 0
+    assert "evaluated" in capsys.readouterr().out
+    config = load_config(path)
+    ws = open_workspace(config.store_path)
+    np.testing.assert_array_equal(ws.state[...], evaluate_box(config.mechanism, config.grid)[0])
+    assert dict(ws.group.attrs)["sgpgrid"]["config"]["name"] == "small"
+
+
+def test_store_of_another_config_exits_2(tmp_path, capsys):
+    assert main(["evaluate", str(small_config(tmp_path, 7)), "--quiet"]) == 0
+    other = small_config(tmp_path, 9, name="other")
+    assert main(["evaluate", str(other), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "another configuration" in err and "Traceback" not in err
+
+
+def test_info_and_missing_store(tmp_path, capsys):
+    path = small_config(tmp_path)
+    main(["evaluate", str(path), "--quiet"])
+    capsys.readouterr()
+    assert main(["info", str(tmp_path / "out" / "workspace.zarr")]) == 0
+    out = capsys.readouterr().out
+    assert "Workspace(" in out and json.loads(out[out.index("{") :])["evaluate"]["complete"]
+    assert main(["info", str(tmp_path / "nowhere")]) == 2
+    assert "no workspace store" in capsys.readouterr().err
