@@ -174,6 +174,37 @@ class Workspace:
             raise StoreError(f"{self.path}: no state yet; run `sgpgrid evaluate` first")
         return self.group["state"]
 
+    @property
+    def labels(self) -> zarr.Array:
+        """Component id of every cell (0 = none). Raises StoreError before labelling."""
+        self.require_complete("label", "run `sgpgrid label` first")
+        return self.group["labels"]
+
+    @property
+    def components(self):
+        """The :class:`~sgpgrid.label.ComponentTable` (id 1 is the largest component)."""
+        from sgpgrid.label import ComponentTable
+
+        self.require_complete("label", "run `sgpgrid label` first")
+        if "_components" not in self.__dict__:
+            self._components = ComponentTable.load(self.group)
+        return self._components
+
+    def component_of(self, pose) -> int:
+        """Id of the component whose cell contains ``pose`` (0 if the cell is in none).
+
+        Raises
+        ------
+        GridError
+            If the pose is outside the grid.
+        """
+        index = self.grid.nearest_node(pose)
+        return int(self.labels[index])
+
+    def largest_component(self, aspect: int) -> int:
+        """Id of the largest component of ``aspect`` (+1 or -1), 0 if it has none."""
+        return self.components.largest(aspect)
+
     def require_complete(self, stage: str, hint: str) -> None:
         if not self.stage_complete(stage):
             raise StoreError(f"{self.path}: stage {stage!r} is not complete; {hint}")

@@ -1,0 +1,271 @@
+"""Union-find kernels of the out-of-core labeller (:mod:`sgpgrid.label`).
+
+Every kernel works on flattened C-order arrays with precomputed strides, so one compiled
+function serves grids of any number of dimensions; the multi-index of the current cell is
+kept by an odometer (increment the last axis, carry leftwards) instead of nested loops or
+per-cell divisions.
+
+Union-find uses path halving and union by rank. Indices are int64 throughout: a chunk is
+small, but the global equivalence table of a 41^6 grid has more than 2^31 entries.
+
+Layout of a per-component statistics row (``STAT_*`` are column numbers; ``d`` = ndim)::
+
+    aspect | cells | representative (global C-order flat index) | lo[0..d) | hi[0..d)
+
+The representative is the component's first cell in global C order: within one chunk the
+local C order agrees with the global one, so the minimum over chunks is chunking-free.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sgpgrid._jit import serial
+
+STAT_ASPECT = 0
+STAT_CELLS = 1
+STAT_REP = 2
+STAT_LO = 3
+
+
+@serial
+def c_strides(shape):
+    """Element strides of a C-contiguous array of ``shape``."""
+    d = shape.size
+    strides = np.empty(d, np.int64)
+    step = np.int64(1)
+    for a in range(d - 1, -1, -1):
+        strides[a] = step
+        step *= shape[a]
+    return strides
+
+
+@serial
+def _advance(coord, shape):
+    # Odometer step to the next C-order cell.
+    a = coord.size - 1
+    while a >= 0:
+        coord[a] += 1
+        if coord[a] < shape[a]:
+            return
+        coord[a] = 0
+        a -= 1
+
+
+@serial
+def find(parent, x):
+    """Root of ``x``, halving the path on the way."""
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    return x
+
+
+@serial
+def union(parent, rank, x, y):
+    """Merge the sets of ``x`` and ``y`` (union by rank)."""
+    rx = find(parent, x)
+    ry = find(parent, y)
+    if rx == ry:
+        return
+    if rank[rx] < rank[ry]:
+        parent[rx] = ry
+    elif rank[rx] > rank[ry]:
+        parent[ry] = rx
+    else:
+        parent[ry] = rx
+        rank[rx] += 1
+
+
+@serial
+def label_chunk(state, shape, out):
+    """Label the face-connected components of one chunk.
+
+    Parameters
+    ----------
+    state : int8[:]
+        The chunk, flattened in C order; values -1, 0, +1.
+    shape : int64[:]
+        The chunk's shape.
+    out : int32[:]
+        Zero-filled; receives local labels 1..k in order of first appearance (0 where
+        ``state`` is 0).
+
+    Returns
+    -------
+    int
+        k, the number of components, or -1 if ``state`` holds a value other than -1, 0, 1.
+    """
+    n = state.size
+    d = shape.size
+    strides = c_strides(shape)
+    # Entries are initialised when the scan reaches their cell: union and find only touch
+    # nonzero cells at or before the current one, so most of a sparse chunk is never
+    # written (no full-size arange per chunk).
+    parent = np.empty(n, dtype=np.int64)
+    rank = np.empty(n, np.uint8)
+    # Rows along the last axis: the odometer over the leading axes steps once per row, and
+    # the last axis's backward neighbour is simply the previous cell of the row.
+    length = shape[d - 1]
+    lead = shape[: d - 1]
+    coord = np.zeros(d - 1, np.int64)
+    for row in range(n // length):
+        start = row * length
+        for j in range(length):
+            i = start + j
+            v = state[i]
+            if v == 0:
+                continue
+            if v != 1 and v != -1:
+                return -1
+            parent[i] = i
+            rank[i] = 0
+            # Only the backward neighbours: the forward ones see this cell later.
+            if j > 0 and state[i - 1] == v:
+                union(parent, rank, np.int64(i), np.int64(i - 1))
+            for a in range(d - 1):
+                if coord[a] > 0 and state[i - strides[a]] == v:
+                    union(parent, rank, np.int64(i), i - strides[a])
+        _advance(coord, lead)
+    # A root may come after the first cell of its set, so ``out[root]`` doubles as the
+    # root -> label map; when the scan reaches the root it rewrites the same label.
+    k = 0
+    for i in range(n):
+        if state[i] != 0:
+            r = find(parent, np.int64(i))
+            lab = out[r]
+            if lab == 0:
+                k += 1
+                lab = k
+                out[r] = lab
+            out[i] = lab
+    return k
+
+
+@serial
+def chunk_stats(state, labels, shape, k, origin, grid_strides):
+    """Statistics rows of the ``k`` local components of one chunk.
+
+    Parameters
+    ----------
+    state : int8[:]
+        The chunk, flattened.
+    labels : int32[:]
+        Its local labels from :func:`label_chunk`.
+    shape : int64[:]
+        The chunk's shape.
+    k : int
+        Number of local components.
+    origin : int64[:]
+        Global index of the chunk's first cell.
+    grid_strides : int64[:]
+        C-order strides of the whole grid, to form global flat indices.
+
+    Returns
+    -------
+    int64[k, 3 + 2 d]
+        One row per local label (row ``l - 1`` for label ``l``), layout in the module doc.
+    """
+    d = shape.size
+    stats = np.zeros((k, STAT_LO + 2 * d), np.int64)
+    length = shape[d - 1]
+    lead = shape[: d - 1]
+    coord = np.zeros(d, np.int64)  # coord[d - 1] is set per cell; the odometer runs on lead
+    lead_coord = coord[: d - 1]
+    for row in range(state.size // length):
+        start = row * length
+        for j in range(length):
+            lab = labels[start + j]
+            if lab == 0:
+                continue
+            coord[d - 1] = j
+            r = lab - 1
+            if stats[r, STAT_CELLS] == 0:
+                stats[r, STAT_ASPECT] = state[start + j]
+                flat = np.int64(0)
+                for a in range(d):
+                    g = origin[a] + coord[a]
+                    flat += g * grid_strides[a]
+                    stats[r, STAT_LO + a] = g
+                    stats[r, STAT_LO + d + a] = g
+                stats[r, STAT_REP] = flat
+            else:
+                for a in range(d):
+                    g = origin[a] + coord[a]
+                    if g < stats[r, STAT_LO + a]:
+                        stats[r, STAT_LO + a] = g
+                    if g > stats[r, STAT_LO + d + a]:
+                        stats[r, STAT_LO + d + a] = g
+            stats[r, STAT_CELLS] += 1
+        _advance(lead_coord, lead)
+    return stats
+
+
+@serial
+def union_sparse_faces(parent, rank, cells_a, signed_a, cells_b, signed_b, offset_a, offset_b):
+    """Union the provisional ids of touching same-aspect cells across one chunk face.
+
+    ``cells_*`` are the two sides' ascending flat positions within the face; a merge-join finds the positions present on both sides. Local label ``l`` of a chunk
+    with offset ``o`` is provisional id ``o + l - 1``.
+    """
+    i = 0
+    j = 0
+    prev_x = np.int32(0)
+    prev_y = np.int32(0)
+    while i < cells_a.size and j < cells_b.size:
+        if cells_a[i] < cells_b[j]:
+            i += 1
+        elif cells_a[i] > cells_b[j]:
+            j += 1
+        else:
+            x = signed_a[i]
+            y = signed_b[j]
+            i += 1
+            j += 1
+            # runs of the same pair are common along a face: one union per run suffices
+            if x == prev_x and y == prev_y:
+                continue
+            prev_x = x
+            prev_y = y
+            if x > 0 and y > 0:
+                union(parent, rank, offset_a + x - 1, offset_b + y - 1)
+            elif x < 0 and y < 0:
+                union(parent, rank, offset_a - x - 1, offset_b - y - 1)
+
+
+@serial
+def resolve_roots(parent):
+    """Root of every entry, fully compressed (returns a new int64 array)."""
+    roots = np.empty(parent.size, np.int64)
+    for i in range(parent.size):
+        roots[i] = find(parent, np.int64(i))
+    return roots
+
+
+@serial
+def reduce_stats(roots, stats):
+    """Fold every non-root statistics row into its root's row, in place.
+
+    A non-root row is read exactly once and never written, and a root row already holds
+    its own values, so one sweep suffices and no second table is needed.
+    """
+    d = (stats.shape[1] - STAT_LO) // 2
+    for i in range(roots.size):
+        r = roots[i]
+        if r == i:
+            continue
+        stats[r, STAT_CELLS] += stats[i, STAT_CELLS]
+        if stats[i, STAT_REP] < stats[r, STAT_REP]:
+            stats[r, STAT_REP] = stats[i, STAT_REP]
+        for a in range(d):
+            if stats[i, STAT_LO + a] < stats[r, STAT_LO + a]:
+                stats[r, STAT_LO + a] = stats[i, STAT_LO + a]
+            if stats[i, STAT_LO + d + a] > stats[r, STAT_LO + d + a]:
+                stats[r, STAT_LO + d + a] = stats[i, STAT_LO + d + a]
+
+
+@serial
+def relabel(local, lookup, out):
+    """``out[i] = lookup[local[i]]``; ``lookup[0]`` must be 0 (background)."""
+    for i in range(local.size):
+        out[i] = lookup[local[i]]

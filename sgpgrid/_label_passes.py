@@ -1,0 +1,428 @@
+"""The passes of the out-of-core labeller; :mod:`sgpgrid.label` is the public layer.
+
+Work data while labelling, under the group holding ``state``::
+
+    _label_work/<flat>.npz     one record per nonempty chunk (C-order chunk number): its
+                               statistics rows (k_c rows, so k_c is implicit) and the nonzero
+                               cells of its boundary hyperplanes (face positions + signed
+                               local labels), written atomically through the Zarr store's
+                               key-value API, so any store (local, memory, remote) works
+    progress/label_local       finished chunks of the local pass
+    progress/label_relabel     finished chunks of the relabel pass
+
+Faces are stored sparse (only nonzero cells): a workspace grid is mostly outside the leg
+limits, so a face record is a small fraction of the face. Local labels are not stored at
+all: the relabel pass recomputes them (the local labelling is deterministic), which costs
+less than writing and re-reading an int32 copy of the grid. Chunks whose state is all zero
+produce no record and are never written. The merge and resolve steps keep nothing on disk:
+they are recomputed from the records on every run. Everything here is deleted at the end.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from dataclasses import dataclass
+
+import numpy as np
+import zarr
+from zarr.core.buffer import default_buffer_prototype
+from zarr.core.sync import sync
+
+from sgpgrid._kernels import unionfind as uf
+from sgpgrid.errors import StoreError
+from sgpgrid.executor import map_chunks
+from sgpgrid.progress import ChunkProgress
+
+WORK = "_label_work"
+LOCAL_STAGE = "label_local"
+RELABEL_STAGE = "label_relabel"
+
+
+def compressor():
+    """The codec of the label array: lz4 with byte shuffle.
+
+    Labels are mostly zeros and runs of one id, so lz4 compresses them well; zstd with
+    bit-shuffle compressed int32 labels five times slower here for little gain.
+    """
+    return zarr.codecs.BloscCodec(cname="lz4", clevel=5, shuffle="shuffle")
+
+
+@dataclass(frozen=True)
+class Run:
+    """Options shared by the parallel passes."""
+
+    workers: int | None
+    progress: bool
+    client: object
+
+
+def chunk_grid(state: zarr.Array) -> tuple[int, ...]:
+    """Number of chunks along each axis."""
+    return tuple(int(n) for n in state.cdata_shape)
+
+
+def _flat(index: tuple[int, ...], grid: tuple[int, ...]) -> int:
+    return int(np.ravel_multi_index(index, grid))
+
+
+def _progress_key(stage: str) -> str:
+    return f"progress/{stage}"
+
+
+class ChunkRecord:
+    """What the local pass keeps of one chunk: statistics rows and sparse faces.
+
+    Serialised as one flat int64 buffer: ``[k, columns, n_1 .. n_4d]`` (the lengths of the
+    face arrays, for each axis: lo cells, lo signed, hi cells, hi signed), then the
+    statistics rows, then the face arrays. Parsing is a zero-copy view; no zip, no pickle.
+    """
+
+    def __init__(self, stats: np.ndarray, faces: list[np.ndarray]):
+        self.stats = stats
+        self.faces = faces
+
+    def face(self, side: str, axis: int) -> tuple[np.ndarray, np.ndarray]:
+        j = 4 * axis + (0 if side == "lo" else 2)
+        return self.faces[j], self.faces[j + 1]
+
+    def to_bytes(self) -> bytes:
+        header = np.array(
+            [self.stats.shape[0], self.stats.shape[1]] + [f.size for f in self.faces], np.int64
+        )
+        parts = [header, self.stats.ravel()] + [f.astype(np.int64) for f in self.faces]
+        return np.concatenate(parts).tobytes()
+
+    @classmethod
+    def from_bytes(cls, data: bytes, ndim: int) -> ChunkRecord:
+        flat = np.frombuffer(data, np.int64)
+        k, columns = int(flat[0]), int(flat[1])
+        lengths = flat[2 : 2 + 4 * ndim]
+        pos = 2 + 4 * ndim
+        stats = flat[pos : pos + k * columns].reshape(k, columns)
+        pos += k * columns
+        faces = []
+        for length in lengths:
+            faces.append(flat[pos : pos + length])
+            pos += int(length)
+        return cls(stats, faces)
+
+
+class Records:
+    """Per-chunk records kept in the group's store, beside its arrays (any Zarr store)."""
+
+    def __init__(self, group: zarr.Group, ndim: int):
+        self.store = group.store
+        self.ndim = ndim
+        self.prefix = f"{group.path}/{WORK}" if group.path else WORK
+        self.prototype = default_buffer_prototype()
+
+    def _key(self, flat: int) -> str:
+        return f"{self.prefix}/{flat}"
+
+    def put(self, flat: int, record: ChunkRecord) -> None:
+        value = self.prototype.buffer.from_bytes(record.to_bytes())
+        sync(self.store.set(self._key(flat), value))  # the store writes atomically
+
+    def get_many(self, flats: list[int]) -> list[ChunkRecord | None]:
+        """The records of several chunks in one round trip (None where there is none)."""
+
+        async def fetch():
+            return await asyncio.gather(
+                *(self.store.get(self._key(f), prototype=self.prototype) for f in flats)
+            )
+
+        return [
+            None if v is None else ChunkRecord.from_bytes(v.to_bytes(), self.ndim)
+            for v in sync(fetch())
+        ]
+
+    def clear(self) -> None:
+        sync(self.store.delete_dir(self.prefix))
+
+    def keys(self) -> list[str]:
+        """Keys of the records present (empty once labelling has cleaned up)."""
+
+        async def collect():
+            return [key async for key in self.store.list_prefix(self.prefix + "/")]
+
+        return sync(collect())
+
+
+def remove_work(group: zarr.Group) -> None:
+    """Delete the work records and both progress records, if present."""
+    Records(group, 0).clear()
+    for key in (_progress_key(LOCAL_STAGE), _progress_key(RELABEL_STAGE)):
+        if key in group:
+            del group[key]
+
+
+def _run_pass(group, stage, grid, task, run: Run, description: str) -> None:
+    record = ChunkProgress(group, stage, grid)
+    pending = record.pending()
+    if not pending:
+        return
+    try:
+        for index, _ in map_chunks(
+            task,
+            pending,
+            total=len(pending),
+            workers=run.workers,
+            description=description,
+            progress=run.progress,
+            client=run.client,
+        ):
+            record.mark(index)
+    finally:
+        # Persist what finished even when a task raised, so a rerun skips it.
+        record.flush()
+
+
+def _label_block(block: np.ndarray, index) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Local labels of one chunk: (flat state, flat labels, shape, k)."""
+    block = np.ascontiguousarray(block, dtype=np.int8)
+    shape = np.asarray(block.shape, np.int64)
+    flat_state = block.reshape(-1)
+    flat_labels = np.zeros(flat_state.size, np.int32)
+    k = uf.label_chunk(flat_state, shape, flat_labels)
+    if k < 0:
+        raise StoreError(f"state chunk {index} holds values other than -1, 0 and +1")
+    return flat_state, flat_labels, shape, int(k)
+
+
+def _face(state, labels, axis: int, position: int) -> tuple[np.ndarray, np.ndarray]:
+    """The nonzero cells of one boundary hyperplane: face positions and signed labels.
+
+    Positions are flat C-order indices within the face, so two face-adjacent chunks (whose
+    faces have the same shape) list the same cell under the same number, in ascending order.
+    """
+    face_state = np.take(state, position, axis=axis).ravel()
+    cells = np.flatnonzero(face_state)
+    face_labels = np.take(labels, position, axis=axis).ravel()
+    return cells, face_labels[cells] * face_state[cells].astype(np.int32)
+
+
+_NO_FACE = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+
+
+class LocalTask:
+    """Label one chunk; record its statistics and the nonzero cells of its faces."""
+
+    def __init__(self, group: zarr.Group, state: zarr.Array):
+        self.records = Records(group, state.ndim)
+        self.state = state
+        self.grid = chunk_grid(state)
+        self.grid_strides = uf.c_strides(np.asarray(state.shape, np.int64))
+
+    def __call__(self, index: tuple[int, ...]) -> int:
+        block = self.state.blocks[index]
+        if not block.any():
+            return 0
+        flat_state, flat_labels, shape, k = _label_block(block, index)
+        origin = np.asarray(
+            [i * c for i, c in zip(index, self.state.chunks, strict=True)], np.int64
+        )
+        stats = uf.chunk_stats(flat_state, flat_labels, shape, k, origin, self.grid_strides)
+        block_state = flat_state.reshape(block.shape)
+        block_labels = flat_labels.reshape(block.shape)
+        faces = []
+        for a in range(len(shape)):
+            # The first chunk along an axis has no lower neighbour, the last no upper one.
+            lo = _face(block_state, block_labels, a, 0) if index[a] > 0 else _NO_FACE
+            last = index[a] == self.grid[a] - 1
+            hi = _NO_FACE if last else _face(block_state, block_labels, a, -1)
+            faces.extend([*lo, *hi])
+        self.records.put(_flat(index, self.grid), ChunkRecord(stats, faces))
+        return k
+
+
+def local_pass(group: zarr.Group, state: zarr.Array, run: Run) -> None:
+    """Pass 1: label every chunk not yet finished (a fresh start clears stale records)."""
+    if _progress_key(LOCAL_STAGE) not in group:
+        Records(group, state.ndim).clear()
+    _run_pass(group, LOCAL_STAGE, chunk_grid(state), LocalTask(group, state), run, "label: local")
+
+
+class _StatsReader:
+    def __init__(self, group: zarr.Group, grid: tuple[int, ...], ndim: int):
+        self.records = Records(group, ndim)
+        self.grid = grid
+        self.empty = np.zeros((0, uf.STAT_LO + 2 * ndim), np.int64)
+
+    def __call__(self, index):
+        (record,) = self.records.get_many([_flat(index, self.grid)])
+        return self.empty if record is None else record.stats
+
+
+class _FaceReader:
+    """The touching faces of one chunk and its upper neighbours: (upper, own hi, its lo)."""
+
+    def __init__(self, group: zarr.Group, grid: tuple[int, ...], ndim: int):
+        self.records = Records(group, ndim)
+        self.grid = grid
+
+    def __call__(self, index):
+        uppers = [
+            index[:a] + (index[a] + 1,) + index[a + 1 :]
+            for a in range(len(self.grid))
+            if index[a] + 1 < self.grid[a]
+        ]
+        axes = [a for a in range(len(self.grid)) if index[a] + 1 < self.grid[a]]
+        own, *others = self.records.get_many([_flat(i, self.grid) for i in [index, *uppers]])
+        if own is None:
+            return []
+        return [
+            (upper, *own.face("hi", a), *other.face("lo", a))
+            for a, upper, other in zip(axes, uppers, others, strict=True)
+            if other is not None
+        ]
+
+
+@dataclass
+class Resolved:
+    """Result of merge + resolve.
+
+    ``rows`` are the components' statistics rows sorted by final id; ``lookup`` maps a
+    provisional id (0-based) to its final id; ``offsets[c]`` / ``counts[c]`` locate chunk
+    ``c``'s labels among the provisional ids.
+    """
+
+    rows: np.ndarray
+    lookup: np.ndarray
+    offsets: np.ndarray
+    counts: np.ndarray
+    aspects: np.ndarray  # int8 aspect of every provisional id
+
+
+def merge_and_resolve(group: zarr.Group, state: zarr.Array, run: Run) -> Resolved:
+    """Passes 2 and 3: union across chunk faces, then number the components."""
+    grid = chunk_grid(state)
+    all_chunks = [tuple(int(i) for i in idx) for idx in np.ndindex(*grid)]
+    parts: list = [None] * len(all_chunks)
+    reader = _StatsReader(group, grid, state.ndim)
+    for index, stats in map_chunks(
+        reader,
+        all_chunks,
+        total=len(all_chunks),
+        workers=run.workers,
+        description="label: stats",
+        progress=run.progress,
+    ):
+        parts[_flat(index, grid)] = stats
+    counts = np.array([p.shape[0] for p in parts], np.int64)
+    offsets = np.zeros(len(parts), np.int64)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    stats = np.concatenate(parts, axis=0).astype(np.int64, copy=False)
+    del parts
+    total = int(counts.sum())
+
+    parent = np.arange(total, dtype=np.int64)
+    rank = np.zeros(total, np.uint8)
+    for index, pairs in map_chunks(
+        _FaceReader(group, grid, state.ndim),
+        all_chunks,
+        total=len(all_chunks),
+        workers=run.workers,
+        description="label: merge",
+        progress=run.progress,
+    ):
+        lower = offsets[_flat(index, grid)]
+        for upper, cells_a, signed_a, cells_b, signed_b in pairs:
+            uf.union_sparse_faces(
+                parent,
+                rank,
+                cells_a,
+                signed_a,
+                cells_b,
+                signed_b,
+                lower,
+                offsets[_flat(upper, grid)],
+            )
+    del rank
+    aspects = stats[:, uf.STAT_ASPECT].astype(np.int8)
+    roots = uf.resolve_roots(parent)
+    del parent
+    uf.reduce_stats(roots, stats)
+
+    components = np.flatnonzero(roots == np.arange(total, dtype=np.int64))
+    rows = stats[components]
+    del stats
+    # Largest first; ties by the representative (first cell in C order), so ids depend
+    # on the grid only, not on its chunking or on the order chunks finished in.
+    order = np.lexsort((rows[:, uf.STAT_REP], -rows[:, uf.STAT_CELLS]))
+    rows = rows[order]
+    final = np.zeros(total, np.int64)
+    final[components[order]] = np.arange(1, rows.shape[0] + 1, dtype=np.int64)
+    lookup = final[roots]
+    return Resolved(rows=rows, lookup=lookup, offsets=offsets, counts=counts, aspects=aspects)
+
+
+def label_dtype(components: int) -> np.dtype:
+    """int32 if the ids fit, else int64."""
+    return np.dtype(np.int32 if components <= np.iinfo(np.int32).max else np.int64)
+
+
+class RelabelTask:
+    """Write one chunk of ``labels``: local labels (recomputed) through the final ids."""
+
+    def __init__(self, state, labels, resolved: Resolved, grid):
+        self.state = state
+        self.labels = labels
+        self.resolved = resolved
+        self.grid = grid
+
+    def __call__(self, index: tuple[int, ...]) -> None:
+        c = _flat(index, self.grid)
+        if self.resolved.counts[c] == 0:
+            return  # all background (known from the local pass): the fill value says 0
+        block = self.state.blocks[index]
+        k = int(self.resolved.counts[c])
+        offset = int(self.resolved.offsets[c])
+        ids = self.resolved.lookup[offset : offset + k]
+        aspects = self.resolved.aspects[offset : offset + k]
+        positive, negative = np.count_nonzero(aspects == 1), np.count_nonzero(aspects == -1)
+        if positive <= 1 and negative <= 1:
+            # One local component per aspect at most: the sign alone gives the label, no
+            # union-find needed (the common case away from the workspace boundary).
+            by_sign = np.zeros(3, self.labels.dtype)  # index state + 1
+            by_sign[aspects.astype(np.int64) + 1] = ids
+            self.labels.blocks[index] = by_sign[block.astype(np.int64) + 1]
+            return
+        flat_state, flat_labels, shape, found = _label_block(block, index)
+        if found != k:
+            raise StoreError(
+                f"state chunk {index} changed while labelling; rerun with overwrite=True"
+            )
+        lookup = np.zeros(k + 1, np.int64)
+        lookup[1:] = ids
+        out = np.empty(flat_labels.size, self.labels.dtype)
+        uf.relabel(flat_labels, lookup, out)
+        self.labels.blocks[index] = out.reshape(block.shape)
+
+
+def relabel_pass(group: zarr.Group, state: zarr.Array, resolved: Resolved, run: Run) -> zarr.Array:
+    """Pass 4: write ``labels`` chunk by chunk (resuming a relabel pass under way)."""
+    dtype = label_dtype(resolved.rows.shape[0])
+    key = _progress_key(RELABEL_STAGE)
+    labels = group.get("labels")
+    resuming = (
+        key in group
+        and isinstance(labels, zarr.Array)
+        and labels.shape == state.shape
+        and labels.chunks == state.chunks
+        and labels.dtype == dtype
+    )
+    if not resuming:
+        if key in group:
+            del group[key]
+        labels = group.create_array(
+            "labels",
+            shape=state.shape,
+            chunks=state.chunks,
+            dtype=dtype,
+            fill_value=0,
+            compressors=compressor(),
+            overwrite=True,
+        )
+    task = RelabelTask(state, labels, resolved, chunk_grid(state))
+    _run_pass(group, RELABEL_STAGE, chunk_grid(state), task, run, "label: relabel")
+    return labels
