@@ -205,8 +205,9 @@ def chunk_stats(state, labels, shape, k, origin, grid_strides):
 def union_sparse_faces(parent, rank, cells_a, signed_a, cells_b, signed_b, offset_a, offset_b):
     """Union the provisional ids of touching same-aspect cells across one chunk face.
 
-    ``cells_*`` are the two sides' ascending flat positions within the face; a merge-join finds the positions present on both sides. Local label ``l`` of a chunk
-    with offset ``o`` is provisional id ``o + l - 1``.
+    ``cells_*`` are the two sides' ascending flat positions within the face; a merge-join
+    finds the positions present on both sides. Local label ``l`` of a chunk with offset
+    ``o`` is provisional id ``o + l - 1``.
     """
     i = 0
     j = 0
