@@ -21,7 +21,7 @@ from sgpgrid.grid import AXES, Grid
 from sgpgrid.mechanism import PAPER_LEG_LIMITS, Mechanism
 
 PRESETS = {"paper33": Mechanism.paper}
-STAGES = ("evaluate", "label")
+STAGES = ("evaluate", "label", "volume", "figures")
 _TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages"}
 _MECH_KEYS = {"preset", "base", "platform", "leg_limits", "name"}
 _GRID_KEYS = set(AXES) | {"n", "orientation"}

@@ -10,6 +10,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from sgpgrid.config import Config
 from sgpgrid.evaluate import evaluate
 from sgpgrid.store import Workspace
@@ -66,18 +68,51 @@ def label_config(config: Config, **options) -> Workspace:
     return workspace
 
 
-STAGE_FUNCTIONS = {"evaluate": evaluate_config, "label": label_config}
+def volume_config(config: Config, *, workers=None, progress=True, client=None) -> list:
+    """Stage ``volume``: volumes and cell counts by aspect, as JSON and markdown."""
+    from sgpgrid.reports import volume_report
+
+    return volume_report(workspace_of(config), config.output, workers=workers, progress=progress)
+
+
+def figures_config(config: Config, *, workers=None, progress=True, client=None) -> list:
+    """Stage ``figures``: PNG figures of the position workspace (paper Figs. 5-6)."""
+    from sgpgrid.reports import figure_report
+
+    return figure_report(
+        workspace_of(config), config.output, _title(config), workers=workers, progress=progress
+    )
+
+
+def _title(config: Config) -> str:
+    grid = config.grid
+    if grid.ndim == 3:
+        angles = ", ".join(f"{np.degrees(a):.0f}" for a in grid.orientation)
+        return f"{config.name}: n = {grid.n[0]}, fixed orientation ({angles}) degrees"
+    half = np.degrees(grid.upper[3])
+    return f"{config.name}: n = {grid.n[0]}, orientation within +-{half:.0f} degrees"
+
+
+STAGE_FUNCTIONS = {
+    "evaluate": evaluate_config,
+    "label": label_config,
+    "volume": volume_config,
+    "figures": figures_config,
+}
 
 
 def run(config: Config, *, workers=None, progress=True, client=None) -> RunResult:
     """Run every stage of ``config`` in order; write ``summary.json`` into its output."""
     timings = {}
+    files = []
     for stage in config.stages:
         start = time.perf_counter()
-        STAGE_FUNCTIONS[stage](config, workers=workers, progress=progress, client=client)
+        produced = STAGE_FUNCTIONS[stage](config, workers=workers, progress=progress, client=client)
+        if isinstance(produced, list):
+            files.extend(produced)
         timings[stage] = round(time.perf_counter() - start, 3)
     workspace = workspace_of(config)
-    result = RunResult(workspace)
+    result = RunResult(workspace, files=files)
     result.summary = {
         "name": config.name,
         "store": str(config.store_path),

@@ -1,0 +1,1 @@
+"""sgpgrid's benchmark suite: ``python -m benchmarks`` (see ``__main__``)."""

@@ -1,0 +1,340 @@
+"""``python -m benchmarks``: regenerate the resolution-vs-time tables under results/.
+
+Every row is measured in a fresh process (peak RSS is that process's own) and printed beside
+the paper's figure and time with the ratio. Tables: evaluate, label, table1, table2,
+pathgrid, adaptive. ``--max-cells`` and ``--max-n`` bound the sizes (default: all rows).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from benchmarks import paper
+from benchmarks.measure import machine, run_task
+
+RESULTS = Path(__file__).resolve().parent / "results"
+TABLES = ("evaluate", "label", "table1", "table2", "pathgrid", "adaptive")
+
+
+def write_table(name: str, title: str, header: list[str], rows: list[list], notes: str = ""):
+    """Write results/NAME.md and results/NAME.csv and print the markdown."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with open(RESULTS / f"{name}.csv", "w", newline="") as f:
+        csv.writer(f).writerows([header, *rows])
+    stamp = datetime.date.today().isoformat()
+    lines = [
+        f"## {title}",
+        "",
+        f"Measured {stamp} on {machine()}.",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+    ]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    if notes:
+        lines += ["", notes]
+    text = "\n".join(lines) + "\n"
+    (RESULTS / f"{name}.md").write_text(text)
+    print(text)
+
+
+def _fmt(seconds) -> str:
+    if seconds is None:
+        return "-"
+    if seconds >= 3600:
+        return f"{seconds / 3600:.1f} h"
+    if seconds >= 60:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds:.3g} s"
+
+
+def bench_evaluate(args):
+    compile_ = run_task("compile", {}, env={"NUMBA_CACHE_DIR": tempfile.mkdtemp()})
+    rows = []
+    for n in (21, 31, 41, 51):
+        if n**6 > args.max_cells or n > args.max_n:
+            continue
+        r = run_task("evaluate", {"kind": "eq17", "n": n})
+        ratio = f"{paper.EVALUATE_21 / r['seconds']:.0f}x" if n == 21 else "-"
+        rows.append(
+            [
+                f"{n}^6",
+                f"{r['cells']:,}",
+                _fmt(r["seconds"]),
+                f"{r['cells_per_second'] / 1e6:.0f} M",
+                r["peak_rss_mb"],
+                f"{r['store_bytes'] / 1e6:.2f}",
+                r["chunks"],
+                r["chunks_skipped"],
+                f"{r['nodes_in_leg_limits']:,}",
+                "352 s" if n == 21 else "-",
+                ratio,
+            ]
+        )
+    write_table(
+        "evaluate",
+        "Evaluation of the Eq. 17 grid (angles +-90 degrees) into the store",
+        [
+            "grid",
+            "cells",
+            "seconds (warm)",
+            "cells/s",
+            "peak RSS MB",
+            "store MB",
+            "chunks",
+            "skipped",
+            "nodes in leg limits",
+            "paper",
+            "paper / ours",
+        ],
+        rows,
+        f"First call with an empty Numba cache (compile of every kernel a run uses, "
+        f"on a tiny grid): {compile_['compile_seconds']} s; warm runs load the cache "
+        f"in about {r['warm_up_seconds'] if rows else '-'} s, not counted above.",
+    )
+
+
+def bench_label(args):
+    rows, notes = [], []
+    with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
+        for kind, title in (("eq17", "Eq. 17 (+-90 deg)"), ("table2", "Table 2 (+-30 deg)")):
+            store = str(Path(tmp) / f"{kind}.zarr")
+            run_task("prepare", {"kind": kind, "n": 21, "store": store})
+            ours = run_task("label", {"store": store})
+            scipy = run_task("scipy_label", {"store": store})
+            dask = run_task("dask_label", {"store": store}, timeout=args.dask_timeout)
+            dask_s = (
+                f"> {args.dask_timeout:.0f} s (stopped)"
+                if "timeout" in dask
+                else f"{dask['seconds']:.1f} s"
+            )
+            rows.append(
+                [
+                    f"{title} 21^6",
+                    f"{ours['seconds']:.2f} s",
+                    ours["peak_rss_mb"],
+                    f"{scipy['seconds']:.2f} s",
+                    scipy["peak_rss_mb"],
+                    dask_s,
+                    f"{scipy['seconds'] / ours['seconds']:.1f}x",
+                    f"{paper.FLOOD_FILL_21:.0f} s" if kind == "eq17" else "-",
+                ]
+            )
+            for name in ("positive", "negative"):
+                o = ours[name]
+                assert o["components"] == scipy[name], "component counts differ from scipy"
+                notes.append(
+                    f"- {title} 21^6, {name} aspect: {o['cells']:,} cells in "
+                    f"{o['components']} components, the two largest "
+                    f"{', '.join(f'{c:,}' for c in o['two_largest'])} cells "
+                    f"(scipy finds the same count)."
+                )
+        for n in (41, 51):
+            if n**6 > args.max_cells or n > args.max_n:
+                continue
+            store = str(Path(tmp) / f"t2_{n}.zarr")
+            run_task("prepare", {"kind": "table2", "n": n, "store": store})
+            ours = run_task("label", {"store": store})
+            rows.append(
+                [
+                    f"Table 2 (+-30 deg) {n}^6",
+                    f"{ours['seconds']:.1f} s",
+                    ours["peak_rss_mb"],
+                    "(would need %.0f GB)" % (n**6 * 5 / 1e9),
+                    "-",
+                    "-",
+                    "-",
+                    "-",
+                ]
+            )
+            shutil.rmtree(store, ignore_errors=True)
+    write_table(
+        "label",
+        "Face-connected labelling (both aspects) against scipy and dask-image",
+        [
+            "grid",
+            "sgpgrid",
+            "peak RSS MB",
+            "scipy.ndimage.label",
+            "scipy peak RSS MB",
+            "dask-image",
+            "sgpgrid vs scipy",
+            "paper (bwconncomp)",
+        ],
+        rows,
+        "\n".join(notes),
+    )
+
+
+def bench_table1(args):
+    rows = []
+    for n, (_, pc, _, pfc, pt) in paper.TABLE1.items():
+        if n**3 > args.max_cells or n > args.max_n:
+            continue
+        r = run_task("table1", {"n": n})
+        exact = "yes" if (r["unfiltered_cells"], r["filtered_cells"]) == (pc, pfc) else "NO"
+        rows.append(
+            [
+                n,
+                r["unfiltered_cells"],
+                f"{r['unfiltered_volume']:.6f}",
+                r["filtered_cells"],
+                f"{r['filtered_volume']:.6f}",
+                exact,
+                _fmt(r["seconds"]),
+                r["peak_rss_mb"],
+                _fmt(pt),
+                f"{pt / r['seconds']:.0f}x",
+            ]
+        )
+    write_table(
+        "table1",
+        "Table 1: fixed orientation (0, 0, 0), end to end (evaluate + label + count)",
+        [
+            "n",
+            "cells",
+            "volume",
+            "filtered cells",
+            "filtered volume",
+            "= paper's counts",
+            "seconds",
+            "peak RSS MB",
+            "paper",
+            "paper / ours",
+        ],
+        rows,
+        f"Jiang and Gosselin (2008): {paper.JIANG_GOSSELIN} unit^3.",
+    )
+
+
+def bench_table2(args):
+    rows = []
+    for n, (nv, nc, pv, pc, pt) in paper.TABLE2.items():
+        if n**6 > args.max_cells or n > args.max_n:
+            continue
+        r = run_task("table2", {"n": n})
+        pos, neg = r["positive"], r["negative"]
+        rows.append(
+            [
+                n,
+                f"{pos['position_cells']} / {pc}",
+                f"{pos['volume']:.4f} / {pv:.4f}",
+                f"{100 * (pos['volume'] / pv - 1):+.1f} %",
+                f"{neg['position_cells']} / {nc}",
+                f"{neg['volume']:.4f} / {nv:.4f}",
+                f"{100 * (neg['volume'] / nv - 1):+.1f} %",
+                f"{pos['volume_largest']:.4f}",
+                f"{neg['volume_largest']:.4f}",
+                f"{_fmt(r['evaluate_seconds'])} + {_fmt(r['label_seconds'])} + "
+                f"{_fmt(r['project_seconds'])}",
+                _fmt(r["seconds"]),
+                r["peak_rss_mb"],
+                _fmt(pt),
+                f"{pt / r['seconds']:.0f}x",
+            ]
+        )
+    write_table(
+        "table2",
+        "Table 2: bounded orientation (+-30 degrees), ours / paper",
+        [
+            "n",
+            "+ cells",
+            "+ volume",
+            "+ diff",
+            "- cells",
+            "- volume",
+            "- diff",
+            "+ largest comp. volume",
+            "- largest comp. volume",
+            "evaluate + label + project",
+            "total",
+            "peak RSS MB",
+            "paper",
+            "paper / ours",
+        ],
+        rows,
+        "A position cell counts for an aspect if any orientation cell above it is "
+        "in that aspect (paper section 5.2). The model is not tuned to Table 2: the "
+        "positive aspect agrees to about 1.5 %, the paper's negative aspect is larger "
+        "(SPEC section 4).",
+    )
+
+
+def bench_pathgrid(args):
+    with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
+        store = str(Path(tmp) / "eq17.zarr")
+        run_task("prepare", {"kind": "eq17", "n": 21, "store": store, "labelled": True})
+        s = run_task("summary", {"store": store})
+    rows = []
+    for name in ("positive", "negative"):
+        a = s[name]
+        rows.append(
+            [
+                name,
+                f"{a['cells']:,}",
+                a["components"],
+                f"{a['largest']:,}",
+                f"{a['second_largest']:,}",
+                f"{a['fragments']:,}",
+                f"{100 * a['fragment_share']:.3f} %",
+                f"{paper.TABLE3[name]:,}",
+            ]
+        )
+    write_table(
+        "pathgrid",
+        "Table 3's purpose: the 21^6 path-planning grid (Eq. 17) by aspect",
+        [
+            "aspect",
+            "cells",
+            "components",
+            "largest",
+            "second",
+            "in fragments",
+            "fragment share",
+            "paper Table 3 (as printed)",
+        ],
+        rows,
+        f"{s['outside']:,} of {s['cells']:,} cells are outside the leg limits or "
+        f"singular; the planner's roadmap lives in the two largest components "
+        f"({s['planner_cells']:,} cells). The paper's Table 3 does not add up (its "
+        f"positive count equals the whole grid), so only its intent is comparable: "
+        f"one dominant component per aspect, a small share in fragments.",
+    )
+
+
+def bench_adaptive(args):
+    script = Path(__file__).resolve().parent / "bench_adaptive.py"
+    subprocess.run([sys.executable, str(script)], check=True)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    parser.add_argument(
+        "--tables", default=",".join(TABLES), help=f"comma-separated, from {', '.join(TABLES)}"
+    )
+    parser.add_argument(
+        "--max-cells", type=float, default=float("inf"), help="skip rows whose grid has more cells"
+    )
+    parser.add_argument("--max-n", type=int, default=10**9, help="skip rows with larger n")
+    parser.add_argument(
+        "--dask-timeout", type=float, default=120.0, help="seconds before dask-image is stopped"
+    )
+    args = parser.parse_args(argv)
+    chosen = [t.strip() for t in args.tables.split(",") if t.strip()]
+    for table in chosen:
+        if table not in TABLES:
+            parser.error(f"unknown table {table!r}; choose from {', '.join(TABLES)}")
+    for table in chosen:
+        globals()[f"bench_{table}"](args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,72 @@
+"""Run one measurement in a fresh process; collect its JSON result and its peak RSS."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def run_task(task: str, args: dict, *, timeout: float | None = None, env=None) -> dict:
+    """``python -m benchmarks.tasks TASK ARGS`` in a child; its stdout's last line is JSON.
+
+    Returns the task's result plus ``peak_rss_mb`` (the child's own peak, from wait4) and
+    ``wall_seconds``; on timeout, ``{"timeout": seconds}``.
+    """
+    command = [sys.executable, "-m", "benchmarks.tasks", task, json.dumps(args)]
+    start = time.perf_counter()
+    child = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        text=True,
+        env={**os.environ, **(env or {})},
+        cwd=Path(__file__).resolve().parent.parent,
+    )
+    deadline = None if timeout is None else start + timeout
+    while True:
+        pid, status, usage = os.wait4(child.pid, os.WNOHANG)
+        if pid:
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            child.send_signal(signal.SIGKILL)
+            os.wait4(child.pid, 0)
+            return {"timeout": timeout}
+        time.sleep(0.05)
+    output = child.stdout.read()
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"benchmark task {task} {args} failed:\n{output}")
+    result = json.loads(output.strip().splitlines()[-1])
+    result["peak_rss_mb"] = round(usage.ru_maxrss / 1024, 1)
+    result["wall_seconds"] = round(time.perf_counter() - start, 3)
+    return result
+
+
+def machine() -> str:
+    """One line describing this machine and the library versions."""
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    memory = ""
+    try:
+        kb = int(Path("/proc/meminfo").read_text().split()[1])
+        memory = f", {kb / 2**20:.0f} GiB"
+    except (OSError, ValueError, IndexError):
+        pass
+    import numba
+    import numpy
+    import zarr
+
+    return (
+        f"{cpu}, {os.cpu_count()} cores{memory}; Python {platform.python_version()}, "
+        f"numpy {numpy.__version__}, numba {numba.__version__}, zarr {zarr.__version__}"
+    )

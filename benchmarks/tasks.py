@@ -1,0 +1,199 @@
+"""Benchmark tasks, each run in a fresh process by :mod:`benchmarks.measure`.
+
+``python -m benchmarks.tasks TASK JSON_ARGS`` prints one JSON line. Every task that times
+sgpgrid first runs a tiny warm-up so that Numba's compile (or cache load) is timed apart.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sgpgrid import Grid, Mechanism, evaluate, label_array, open_workspace
+from sgpgrid.label import label_store
+from sgpgrid.volume import (
+    bounded_volume_of,
+    grid_summary,
+    volume_bounded_orientation,
+    volume_fixed_orientation,
+)
+
+HALF_PI = math.pi / 2
+SIXTH_PI = math.pi / 6
+
+
+def grid_of(kind: str, n: int) -> Grid:
+    """The paper's grids (SPEC section 3)."""
+    if kind == "eq17":
+        return Grid(
+            [-3, -3, 0, -HALF_PI, -HALF_PI, -HALF_PI], [3, 3, 2, HALF_PI, HALF_PI, HALF_PI], n
+        )
+    if kind == "table2":
+        return Grid(
+            [-3, -3, 0, -SIXTH_PI, -SIXTH_PI, -SIXTH_PI], [3, 3, 2, SIXTH_PI, SIXTH_PI, SIXTH_PI], n
+        )
+    if kind == "table1":
+        return Grid([-3, -3, 0], [3, 3, 2], n)
+    raise ValueError(f"unknown grid kind {kind!r}")
+
+
+def _warm_up() -> float:
+    """Compile or load every kernel a run uses, on a tiny grid; return the seconds."""
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        ws = evaluate(Mechanism.paper(), grid_of("table2", 5), Path(tmp) / "w.zarr", progress=False)
+        label_store(ws.group, progress=False)
+        bounded_volume_of(ws, progress=False)
+    label_array(np.ones((3, 3), np.int8), 2)
+    return time.perf_counter() - start
+
+
+def _du(path: Path) -> int:
+    return sum(p.stat().st_size for p in Path(path).rglob("*") if p.is_file())
+
+
+def task_compile() -> dict:
+    """First call of the kernels in a process whose Numba cache directory is empty."""
+    return {"compile_seconds": round(_warm_up(), 3)}
+
+
+def task_evaluate(kind: str, n: int, store: str | None = None) -> dict:
+    warm = _warm_up()
+    grid = grid_of(kind, n)
+    tmp = tempfile.mkdtemp(prefix="sgpgrid-bench-")
+    path = Path(store) if store else Path(tmp) / "w.zarr"
+    start = time.perf_counter()
+    ws = evaluate(Mechanism.paper(), grid, path, progress=False)
+    seconds = time.perf_counter() - start
+    stats = ws.stages["evaluate"]
+    result = {
+        "kind": kind,
+        "n": n,
+        "cells": grid.size,
+        "seconds": round(seconds, 3),
+        "cells_per_second": grid.size / seconds,
+        "store_bytes": _du(path),
+        "warm_up_seconds": round(warm, 3),
+        **stats,
+    }
+    if not store:
+        shutil.rmtree(tmp)
+    return result
+
+
+def task_label(store: str) -> dict:
+    warm = _warm_up()
+    ws = open_workspace(store)
+    start = time.perf_counter()
+    table = label_store(ws.group, progress=False, overwrite=True)
+    seconds = time.perf_counter() - start
+    largest = {}
+    for aspect, name in ((1, "positive"), (-1, "negative")):
+        cells = np.sort(table.cells[table.aspect == aspect])[::-1]
+        largest[name] = {
+            "components": int(cells.size),
+            "two_largest": cells[:2].tolist(),
+            "cells": int(cells.sum()),
+        }
+    return {
+        "seconds": round(seconds, 3),
+        "components": len(table),
+        "cells": ws.grid.size,
+        "warm_up_seconds": round(warm, 3),
+        **largest,
+    }
+
+
+def task_scipy_label(store: str) -> dict:
+    import scipy.ndimage as ndi
+
+    state = open_workspace(store).state[...]
+    structure = ndi.generate_binary_structure(state.ndim, 1)
+    start = time.perf_counter()
+    counts = {}
+    for aspect, name in ((1, "positive"), (-1, "negative")):
+        _, counts[name] = ndi.label(state == aspect, structure)
+    return {"seconds": round(time.perf_counter() - start, 3), **counts}
+
+
+def task_dask_label(store: str) -> dict:
+    import dask.array as da
+    import scipy.ndimage as ndi
+    from dask_image.ndmeasure import label as dask_label
+
+    ws = open_workspace(store)
+    state = da.from_zarr(ws.state)
+    structure = ndi.generate_binary_structure(state.ndim, 1)
+    start = time.perf_counter()
+    counts = {}
+    for aspect, name in ((1, "positive"), (-1, "negative")):
+        labels, n = dask_label(state == aspect, structure)
+        labels.max().compute(scheduler="threads")
+        counts[name] = int(n.compute())
+    return {"seconds": round(time.perf_counter() - start, 3), **counts}
+
+
+def task_table1(n: int) -> dict:
+    warm = _warm_up()
+    r = volume_fixed_orientation(Mechanism.paper(), n, progress=False)
+    return {**r.as_dict(), "warm_up_seconds": round(warm, 3)}
+
+
+def task_table2(n: int) -> dict:
+    """Bounded orientation, timed stage by stage (evaluate, label, project)."""
+    warm = _warm_up()
+    mech = Mechanism.paper()
+    grid = grid_of("table2", n)
+    with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
+        t0 = time.perf_counter()
+        ws = evaluate(mech, grid, Path(tmp) / "w.zarr", progress=False)
+        t1 = time.perf_counter()
+        label_store(ws.group, progress=False)
+        t2 = time.perf_counter()
+        positive, negative, _ = bounded_volume_of(ws, progress=False)
+        t3 = time.perf_counter()
+        disk = _du(Path(tmp))
+    return {
+        "n": n,
+        "cells": grid.size,
+        "positive": positive.__dict__,
+        "negative": negative.__dict__,
+        "evaluate_seconds": round(t1 - t0, 3),
+        "label_seconds": round(t2 - t1, 3),
+        "project_seconds": round(t3 - t2, 3),
+        "seconds": round(t3 - t0, 3),
+        "store_bytes": disk,
+        "warm_up_seconds": round(warm, 3),
+    }
+
+
+def task_table2_api(n: int) -> dict:
+    """The same through the one-call public API (what a user runs)."""
+    _warm_up()
+    r = volume_bounded_orientation(Mechanism.paper(), n, progress=False)
+    return {"n": n, "seconds": round(r.seconds, 3)}
+
+
+def task_prepare(kind: str, n: int, store: str, labelled: bool = False) -> dict:
+    ws = evaluate(Mechanism.paper(), grid_of(kind, n), store, progress=False)
+    if labelled:
+        label_store(ws.group, progress=False)
+    return {"store": store}
+
+
+def task_summary(store: str) -> dict:
+    return grid_summary(open_workspace(store))
+
+
+TASKS = {name[5:]: fn for name, fn in globals().items() if name.startswith("task_")}
+
+if __name__ == "__main__":
+    name, args = sys.argv[1], json.loads(sys.argv[2])
+    print(json.dumps(TASKS[name](**args), default=float))
