@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import zarr
+from zarr.abc.store import RangeByteRequest
 from zarr.core.buffer import default_buffer_prototype
 from zarr.core.sync import sync
 
@@ -69,72 +70,71 @@ def _progress_key(stage: str) -> str:
     return f"progress/{stage}"
 
 
-class ChunkRecord:
-    """What the local pass keeps of one chunk: statistics rows and sparse faces.
-
-    Serialised as one flat int64 buffer: ``[k, columns, n_1 .. n_4d]`` (the lengths of the
-    face arrays, for each axis: lo cells, lo signed, hi cells, hi signed), then the
-    statistics rows, then the face arrays. Parsing is a zero-copy view; no zip, no pickle.
-    """
-
-    def __init__(self, stats: np.ndarray, faces: list[np.ndarray]):
-        self.stats = stats
-        self.faces = faces
-
-    def face(self, side: str, axis: int) -> tuple[np.ndarray, np.ndarray]:
-        j = 4 * axis + (0 if side == "lo" else 2)
-        return self.faces[j], self.faces[j + 1]
-
-    def to_bytes(self) -> bytes:
-        header = np.array(
-            [self.stats.shape[0], self.stats.shape[1]] + [f.size for f in self.faces], np.int64
-        )
-        parts = [header, self.stats.ravel()] + [f.astype(np.int64) for f in self.faces]
-        return np.concatenate(parts).tobytes()
-
-    @classmethod
-    def from_bytes(cls, data: bytes, ndim: int) -> ChunkRecord:
-        flat = np.frombuffer(data, np.int64)
-        k, columns = int(flat[0]), int(flat[1])
-        lengths = flat[2 : 2 + 4 * ndim]
-        pos = 2 + 4 * ndim
-        stats = flat[pos : pos + k * columns].reshape(k, columns)
-        pos += k * columns
-        faces = []
-        for length in lengths:
-            faces.append(flat[pos : pos + length])
-            pos += int(length)
-        return cls(stats, faces)
-
-
 class Records:
-    """Per-chunk records kept in the group's store, beside its arrays (any Zarr store)."""
+    """Per-chunk records of the local pass, kept in the group's store (any Zarr store).
+
+    A record is one value: an int64 header ``[k, columns, n_1 .. n_4d]`` (the lengths of the
+    face arrays; for each axis: lo cells, lo signed, hi cells, hi signed), the int64
+    statistics rows, then the int32 face arrays. Readers fetch byte ranges: the merge needs
+    one face of a neighbour, not its whole record (near the workspace a third of a face is
+    nonzero, and whole records would hold gigabytes in flight on a 51^6 grid).
+    """
 
     def __init__(self, group: zarr.Group, ndim: int):
         self.store = group.store
         self.ndim = ndim
         self.prefix = f"{group.path}/{WORK}" if group.path else WORK
         self.prototype = default_buffer_prototype()
+        self.header_bytes = 8 * (2 + 4 * ndim)
 
     def _key(self, flat: int) -> str:
         return f"{self.prefix}/{flat}"
 
-    def put(self, flat: int, record: ChunkRecord) -> None:
-        value = self.prototype.buffer.from_bytes(record.to_bytes())
-        sync(self.store.set(self._key(flat), value))  # the store writes atomically
+    def put(self, flat: int, stats: np.ndarray, faces: list[np.ndarray]) -> None:
+        header = np.array([*stats.shape, *(f.size for f in faces)], np.int64)
+        data = b"".join(
+            [
+                header.tobytes(),
+                np.ascontiguousarray(stats, np.int64).tobytes(),
+                *(np.ascontiguousarray(f, np.int32).tobytes() for f in faces),
+            ]
+        )
+        sync(self.store.set(self._key(flat), self.prototype.buffer.from_bytes(data)))
 
-    def get_many(self, flats: list[int]) -> list[ChunkRecord | None]:
-        """The records of several chunks in one round trip (None where there is none)."""
-
+    def _ranges(self, requests: list[tuple[int, int, int]]) -> list[bytes | None]:
         async def fetch():
             return await asyncio.gather(
-                *(self.store.get(self._key(f), prototype=self.prototype) for f in flats)
+                *(
+                    self.store.get(
+                        self._key(flat),
+                        prototype=self.prototype,
+                        byte_range=RangeByteRequest(start, stop),
+                    )
+                    for flat, start, stop in requests
+                )
             )
 
-        return [
-            None if v is None else ChunkRecord.from_bytes(v.to_bytes(), self.ndim)
-            for v in sync(fetch())
-        ]
+        return [None if v is None else v.to_bytes() for v in sync(fetch())]
+
+    def headers(self, flats: list[int]) -> list[np.ndarray | None]:
+        """Headers of several records (None where a chunk has no record: all zero)."""
+        raw = self._ranges([(f, 0, self.header_bytes) for f in flats])
+        return [None if r is None else np.frombuffer(r, np.int64) for r in raw]
+
+    def stats(self, flat: int, header: np.ndarray) -> np.ndarray:
+        k, columns = int(header[0]), int(header[1])
+        start = self.header_bytes
+        (raw,) = self._ranges([(flat, start, start + 8 * k * columns)])
+        return np.frombuffer(raw, np.int64).reshape(k, columns)
+
+    def faces(self, wanted: list[tuple[int, np.ndarray, int]]) -> list[np.ndarray]:
+        """``(flat, header, j)`` -> face array j of that record, fetched in one round trip."""
+        requests = []
+        for flat, header, j in wanted:
+            lengths = header[2:]
+            start = self.header_bytes + 8 * int(header[0] * header[1]) + 4 * int(lengths[:j].sum())
+            requests.append((flat, start, start + 4 * int(lengths[j])))
+        return [np.frombuffer(r, np.int32) for r in self._ranges(requests)]
 
     def clear(self) -> None:
         sync(self.store.delete_dir(self.prefix))
@@ -146,6 +146,11 @@ class Records:
             return [key async for key in self.store.list_prefix(self.prefix + "/")]
 
         return sync(collect())
+
+
+def _face_index(side: str, axis: int) -> int:
+    """Position of a face's cells array in a record (its signed labels follow it)."""
+    return 4 * axis + (0 if side == "lo" else 2)
 
 
 def remove_work(group: zarr.Group) -> None:
@@ -196,12 +201,12 @@ def _face(state, labels, axis: int, position: int) -> tuple[np.ndarray, np.ndarr
     faces have the same shape) list the same cell under the same number, in ascending order.
     """
     face_state = np.take(state, position, axis=axis).ravel()
-    cells = np.flatnonzero(face_state)
+    cells = np.flatnonzero(face_state).astype(np.int32)  # a face has far fewer than 2^31 cells
     face_labels = np.take(labels, position, axis=axis).ravel()
     return cells, face_labels[cells] * face_state[cells].astype(np.int32)
 
 
-_NO_FACE = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+_NO_FACE = (np.zeros(0, np.int32), np.zeros(0, np.int32))
 
 
 class LocalTask:
@@ -231,7 +236,7 @@ class LocalTask:
             last = index[a] == self.grid[a] - 1
             hi = _NO_FACE if last else _face(block_state, block_labels, a, -1)
             faces.extend([*lo, *hi])
-        self.records.put(_flat(index, self.grid), ChunkRecord(stats, faces))
+        self.records.put(_flat(index, self.grid), stats, faces)
         return k
 
 
@@ -249,8 +254,9 @@ class _StatsReader:
         self.empty = np.zeros((0, uf.STAT_LO + 2 * ndim), np.int64)
 
     def __call__(self, index):
-        (record,) = self.records.get_many([_flat(index, self.grid)])
-        return self.empty if record is None else record.stats
+        flat = _flat(index, self.grid)
+        (header,) = self.records.headers([flat])
+        return self.empty if header is None else self.records.stats(flat, header)
 
 
 class _FaceReader:
@@ -261,20 +267,26 @@ class _FaceReader:
         self.grid = grid
 
     def __call__(self, index):
-        uppers = [
-            index[:a] + (index[a] + 1,) + index[a + 1 :]
-            for a in range(len(self.grid))
-            if index[a] + 1 < self.grid[a]
-        ]
         axes = [a for a in range(len(self.grid)) if index[a] + 1 < self.grid[a]]
-        own, *others = self.records.get_many([_flat(i, self.grid) for i in [index, *uppers]])
+        uppers = [index[:a] + (index[a] + 1,) + index[a + 1 :] for a in axes]
+        flats = [_flat(i, self.grid) for i in [index, *uppers]]
+        own, *others = self.records.headers(flats)
         if own is None:
             return []
-        return [
-            (upper, *own.face("hi", a), *other.face("lo", a))
-            for a, upper, other in zip(axes, uppers, others, strict=True)
-            if other is not None
-        ]
+        pairs, wanted = [], []
+        for a, upper, flat, header in zip(axes, uppers, flats[1:], others, strict=True):
+            if header is None:
+                continue
+            hi, lo = _face_index("hi", a), _face_index("lo", a)
+            wanted += [
+                (flats[0], own, hi),
+                (flats[0], own, hi + 1),
+                (flat, header, lo),
+                (flat, header, lo + 1),
+            ]
+            pairs.append(upper)
+        faces = self.records.faces(wanted)
+        return [(upper, *faces[4 * i : 4 * i + 4]) for i, upper in enumerate(pairs)]
 
 
 @dataclass
@@ -383,9 +395,15 @@ class RelabelTask:
         if positive <= 1 and negative <= 1:
             # One local component per aspect at most: the sign alone gives the label, no
             # union-find needed (the common case away from the workspace boundary).
-            by_sign = np.zeros(3, self.labels.dtype)  # index state + 1
-            by_sign[aspects.astype(np.int64) + 1] = ids
-            self.labels.blocks[index] = by_sign[block.astype(np.int64) + 1]
+            ids_by_sign = {int(a): int(i) for a, i in zip(aspects, ids, strict=True)}
+            out = np.empty(block.size, self.labels.dtype)
+            uf.relabel_by_sign(
+                np.ascontiguousarray(block).reshape(-1),
+                ids_by_sign.get(-1, 0),
+                ids_by_sign.get(1, 0),
+                out,
+            )
+            self.labels.blocks[index] = out.reshape(block.shape)
             return
         flat_state, flat_labels, shape, found = _label_block(block, index)
         if found != k:
@@ -394,7 +412,12 @@ class RelabelTask:
             )
         lookup = np.zeros(k + 1, np.int64)
         lookup[1:] = ids
-        out = np.empty(flat_labels.size, self.labels.dtype)
+        # in place when the ids fit the local labels' int32: one grid-sized buffer less
+        out = (
+            flat_labels
+            if self.labels.dtype == np.int32
+            else np.empty_like(flat_labels, self.labels.dtype)
+        )
         uf.relabel(flat_labels, lookup, out)
         self.labels.blocks[index] = out.reshape(block.shape)
 

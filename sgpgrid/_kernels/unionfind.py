@@ -5,7 +5,8 @@ function serves grids of any number of dimensions; the multi-index of the curren
 kept by an odometer (increment the last axis, carry leftwards) instead of nested loops or
 per-cell divisions.
 
-Union-find uses path halving and union by rank. Indices are int64 throughout: a chunk is
+Within a chunk, the label array itself is the union-find forest (see :func:`label_chunk`).
+Across chunks, union-find uses path halving and union by rank. Global ids are int64: a chunk is
 small, but the global equivalence table of a 41^6 grid has more than 2^31 entries.
 
 Layout of a per-component statistics row (``STAT_*`` are column numbers; ``d`` = ndim)::
@@ -78,6 +79,16 @@ def union(parent, rank, x, y):
 
 
 @serial
+def _find_in_place(forest, x):
+    """Root of ``x`` in a forest stored as ``forest[i] = parent + 1``, halving the path."""
+    while forest[x] - 1 != x:
+        grandparent = forest[forest[x] - 1]
+        forest[x] = grandparent
+        x = grandparent - 1
+    return x
+
+
+@serial
 def label_chunk(state, shape, out):
     """Label the face-connected components of one chunk.
 
@@ -95,15 +106,18 @@ def label_chunk(state, shape, out):
     -------
     int
         k, the number of components, or -1 if ``state`` holds a value other than -1, 0, 1.
+
+    Notes
+    -----
+    ``out`` itself holds the union-find forest (``parent + 1``), so a chunk costs no memory
+    beyond its state and its labels. Unions link the larger root to the smaller, and path
+    halving only moves pointers to ancestors, so every pointer points to an earlier cell and
+    each set's root is its first cell. One forward pass then resolves every cell in O(1):
+    its parent was resolved before it.
     """
     n = state.size
     d = shape.size
     strides = c_strides(shape)
-    # Entries are initialised when the scan reaches their cell: union and find only touch
-    # nonzero cells at or before the current one, so most of a sparse chunk is never
-    # written (no full-size arange per chunk).
-    parent = np.empty(n, dtype=np.int64)
-    rank = np.empty(n, np.uint8)
     # Rows along the last axis: the odometer over the leading axes steps once per row, and
     # the last axis's backward neighbour is simply the previous cell of the row.
     length = shape[d - 1]
@@ -118,28 +132,49 @@ def label_chunk(state, shape, out):
                 continue
             if v != 1 and v != -1:
                 return -1
-            parent[i] = i
-            rank[i] = 0
+            out[i] = i + 1
             # Only the backward neighbours: the forward ones see this cell later.
-            if j > 0 and state[i - 1] == v:
-                union(parent, rank, np.int64(i), np.int64(i - 1))
-            for a in range(d - 1):
-                if coord[a] > 0 and state[i - strides[a]] == v:
-                    union(parent, rank, np.int64(i), i - strides[a])
+            for a in range(d):
+                if a == d - 1:
+                    if j == 0:
+                        continue
+                    other = i - 1
+                elif coord[a] == 0:
+                    continue
+                else:
+                    other = i - strides[a]
+                if state[other] != v:
+                    continue
+                ri = _find_in_place(out, i)
+                ro = _find_in_place(out, other)
+                if ri < ro:
+                    out[ro] = ri + 1
+                elif ro < ri:
+                    out[ri] = ro + 1
         _advance(coord, lead)
-    # A root may come after the first cell of its set, so ``out[root]`` doubles as the
-    # root -> label map; when the scan reaches the root it rewrites the same label.
+    # Resolve: a root (pointing at itself) opens the next label, stored negated while the
+    # pass runs; any other cell copies its parent's, which is earlier and already resolved.
     k = 0
     for i in range(n):
-        if state[i] != 0:
-            r = find(parent, np.int64(i))
-            lab = out[r]
-            if lab == 0:
-                k += 1
-                lab = k
-                out[r] = lab
-            out[i] = lab
+        if state[i] == 0:
+            continue
+        parent = out[i] - 1
+        if parent == i:
+            k += 1
+            out[i] = -k
+        else:
+            out[i] = out[parent]
+    for i in range(n):
+        out[i] = -out[i]
     return k
+
+
+@serial
+def relabel_by_sign(state, negative_id, positive_id, out):
+    """``out`` = ``positive_id`` where state is +1, ``negative_id`` where -1, else 0."""
+    for i in range(state.size):
+        v = state[i]
+        out[i] = positive_id if v > 0 else (negative_id if v < 0 else 0)
 
 
 @serial
