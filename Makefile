@@ -29,7 +29,12 @@ test: lint
 run: install
 	$(VENV)/bin/sgpgrid run configs/quick.yaml
 
-bench: install
+# The benchmark baselines (dask-image; OMPL for the planner comparisons) only for `make bench`.
+$(VENV)/.bench: $(STAMP)
+	$(PY) -m pip install --quiet -e '.[dev,dask,bench]'
+	touch $@
+
+bench: $(VENV)/.bench
 	$(PY) -m benchmarks $(BENCH_ARGS)
 
 clean:

@@ -18,10 +18,12 @@ cell is *boundary* if
   the paper's tapered regions under the workspace, 0.0058 unit^3 at base n = 51 (a 801
   grid's positive nodes in base cells that the neighbour rule calls interior and out).
 
-and is not boundary if a leg is outside its limits on the whole cell (its volume is exactly
-0). Boundary cells are split into 8 children (each side halved), the children are classified
-by their centres and the tests repeat among them, down to ``depth`` levels. Other cells, at
-any level, are never split: they count wholly (centre in the aspect) or not at all.
+and (with ``leg_bounds``) is never boundary if a leg is outside its limits on the whole cell:
+its volume is exactly 0. Boundary cells are split into 8 children (each side halved), the
+children are classified by their centres and the tests repeat among them, down to ``depth``
+levels. Other cells, at any level, are never split: they count wholly (centre in the aspect)
+or not at all. A neighbour outside the region counting as 0 makes aspect cells on the
+region's faces boundary: conservative (they are refined although the cut is exact).
 
 A child's 6 neighbours are the cells of its size beside it: 3 siblings and 3 cells of the
 face-adjacent parents. That is a rule about *positions*, independent of which parents happen
@@ -40,7 +42,9 @@ the true volume ``V`` (of the aspect within the region) if no non-boundary cell 
 limits hides a sign change of det K that neither its centre nor its neighbours' centres see:
 leg limits are handled exactly, singular surfaces by sampling, so it is not a certified
 enclosure. For a smooth boundary the bound halves per level (about 4 times the boundary
-cells, each 1/8 of the volume).
+cells, each 1/8 of the volume). Cells that a leg limit may cross are boundary even where
+the other aspect is (the mirror workspace below z = 0): they widen the interval, not the
+estimate.
 
 Regions
 -------
@@ -52,8 +56,10 @@ bounds fall on cell faces, so no child straddles them): the continuous volume of
 workspace inside the box.
 
 Cost and memory: boundary cells grow about 4 times per level (8 for a uniform grid). Only
-they are kept: one int64 key per refined cell and two int8 per child, with the poses built
-in batches.
+they are kept: one int64 key per refined cell and two int8 per child (state, leg verdict),
+the children built in batches on ``NUMBA_NUM_THREADS`` threads. States come from a
+fixed-orientation kernel that does ``Mechanism.state``'s arithmetic with the rotation
+computed once (the same states, about 3 times faster).
 """
 
 from __future__ import annotations
@@ -90,7 +96,8 @@ class Level:
     boundary : int
         Cells of this level marked boundary.
     evaluations : int
-        ``mechanism.state`` evaluations at this level (cell and neighbour centres).
+        State evaluations at this level (cell and neighbour centres; cells that a leg
+        limit excludes wholly are not evaluated).
     lower, upper, volume : float
         Interval and point estimate with this level's boundary cells as the finest.
     """
@@ -124,7 +131,7 @@ class AdaptiveVolume:
     depth : int
         Refinement levels below the base grid.
     evaluations : int
-        ``mechanism.state`` evaluations in total.
+        State evaluations in total (as ``Mechanism.state`` would make them).
     seconds : float
         Wall time, including any first-call compilation.
     levels : tuple of Level

@@ -59,14 +59,6 @@ class Config:
     def store_path(self) -> Path:
         return self.output / "workspace.zarr"
 
-    def workspace_dict(self, chunks: tuple[int, ...]) -> dict:
-        """What defines a workspace's contents (hashed; stored in the store's attributes)."""
-        return {
-            "mechanism": self.mechanism.to_dict(),
-            "grid": self.grid.to_dict(),
-            "chunks": list(chunks),
-        }
-
 
 def workspace_hash(workspace: dict) -> str:
     """SHA-256 of the canonical JSON of a workspace definition."""

@@ -83,14 +83,12 @@ class EvaluateChunk:
         self.store = str(workspace.path)
         self.mechanism = workspace.mechanism
         self.grid = workspace.grid
-        self.slices = workspace.chunk_slices
         self.skip = skip
         self._state = None
 
     def __getstate__(self):
         state = self.__dict__.copy()
         state["_state"] = None
-        state["slices"] = None
         return state
 
     def __call__(self, index):

@@ -7,6 +7,7 @@ and every neighbour with ``mechanism.state``, with no keys, look-ups or reuse.
 
 import numpy as np
 import pytest
+from reference import rotation
 
 from sgpgrid import Grid, Mechanism, evaluate_box
 from sgpgrid.adaptive import AdaptiveVolume, adaptive_volume
@@ -25,9 +26,10 @@ def _centres(cells, level, lo, h):
     return lo + (2 * cells + 1 - 2**level) * (h / 2 ** (level + 1))
 
 
-def _states(mech, cells, level, lo, h):
+def _states(mech, cells, level, lo, h, orientation=(0, 0, 0)):
     poses = np.zeros(cells.shape[:-1] + (6,))
     poses[..., :3] = _centres(cells, level, lo, h)
+    poses[..., 3:] = orientation
     return mech.state(poses)
 
 
@@ -46,11 +48,11 @@ def _weights(cells, level, n, region):
     return _overlap(cells, level, n, region).prod(axis=-1)
 
 
-def _leg_verdict(mech, cells, level, lo, h):
+def _leg_verdict(mech, cells, level, lo, h, orientation):
     # 0: a leg out on the whole cell; 1: all legs in on the whole cell; 2: undecided.
     centres = _centres(cells, level, lo, h)
     half = h / 2 ** (level + 1)
-    anchors = mech.base - mech.platform  # orientation 0
+    anchors = mech.base - mech.platform @ rotation(*orientation).T
     d = np.abs(centres[:, None, :] - anchors[None])
     near = np.sqrt((np.maximum(d - half, 0) ** 2).sum(-1)) * (1 - RTOL)
     far = np.sqrt(((d + half) ** 2).sum(-1)) * (1 + RTOL)
@@ -59,7 +61,9 @@ def _leg_verdict(mech, cells, level, lo, h):
     return np.where(out, 0, np.where(inside, 1, 2))
 
 
-def reference(mech, n, depth, region, leg_bounds, bounds=PAPER_BOUNDS):
+def reference(
+    mech, n, depth, region, leg_bounds, bounds=PAPER_BOUNDS, orientation=(0, 0, 0), aspect=1
+):
     """(cells, boundary, lower, upper, volume) per level, by direct evaluation."""
     lo = np.array([b[0] for b in bounds])
     h = (np.array([b[1] for b in bounds]) - lo) / (n - 1)
@@ -71,16 +75,20 @@ def reference(mech, n, depth, region, leg_bounds, bounds=PAPER_BOUNDS):
             cells = (2 * cells[:, None, :] + steps).reshape(-1, 3)
         weight = _weights(cells, level, n, region)
         cells, weight = cells[weight > 0], weight[weight > 0]
-        member = _states(mech, cells, level, lo, h) == 1
+        member = _states(mech, cells, level, lo, h, orientation) == aspect
         differs = np.zeros(len(cells), bool)
         for a in range(3):
             for sign in (1, -1):
                 other = cells.copy()
                 other[:, a] += sign
-                beside = _states(mech, other, level, lo, h) == 1
+                beside = _states(mech, other, level, lo, h, orientation) == aspect
                 beside &= _weights(other, level, n, region) > 0
                 differs |= member != beside
-        verdict = _leg_verdict(mech, cells, level, lo, h) if leg_bounds else np.full(len(cells), 2)
+        verdict = (
+            _leg_verdict(mech, cells, level, lo, h, orientation)
+            if leg_bounds
+            else np.full(len(cells), 2)
+        )
         split = (verdict != 0) & (differs | ((verdict == 2) & leg_bounds))
         unit = np.prod(h) / 8**level
         lower += weight[member & ~split].sum() * unit
@@ -97,7 +105,7 @@ def reference(mech, n, depth, region, leg_bounds, bounds=PAPER_BOUNDS):
     return out
 
 
-def fine_volume(mech, n, depth, region, bounds=PAPER_BOUNDS):
+def fine_volume(mech, n, depth, region, bounds=PAPER_BOUNDS, orientation=(0, 0, 0), aspect=1):
     """Uniform-grid volume whose cells are the finest adaptive cells (2^depth per base cell)."""
     lo = np.array([b[0] for b in bounds])
     h = (np.array([b[1] for b in bounds]) - lo) / (n - 1)
@@ -108,7 +116,8 @@ def fine_volume(mech, n, depth, region, bounds=PAPER_BOUNDS):
         axes.append(_centres(index[keep], depth, lo[a], h[a]))
     poses = np.zeros(tuple(len(v) for v in axes) + (6,))
     poses[..., :3] = np.stack(np.meshgrid(*axes, indexing="ij"), -1)
-    count = int((mech.state(poses) == 1).sum())
+    poses[..., 3:] = orientation
+    count = int((mech.state(poses) == aspect).sum())
     return count, count * np.prod(h) / 8**depth, axes
 
 
@@ -150,6 +159,25 @@ def test_levels_match_direct_evaluation(mech, region, leg_bounds, bounds):
     assert sum(v.evaluations for v in result.levels[1:]) < 4 * sum(
         v.cells for v in result.levels[1:]
     )
+
+
+@pytest.mark.parametrize("aspect", [1, -1])
+def test_both_aspects_at_a_tilted_orientation_match_direct_evaluation(mech, aspect):
+    # at beta = 1 rad both aspects lie in the box, face to face across a singular surface
+    orientation = (0.0, 1.0, 0.0)
+    result = adaptive_volume(mech, base_n=15, depth=3, orientation=orientation, aspect=aspect)
+    expected = reference(mech, 15, 3, "cells", True, orientation=orientation, aspect=aspect)
+    for level, (cells, boundary, lower, upper, volume) in zip(result.levels, expected, strict=True):
+        assert (level.cells, level.boundary) == (cells, boundary)
+        assert (level.lower, level.upper, level.volume) == pytest.approx(
+            (lower, upper, volume), rel=1e-12
+        )
+    grid = Grid([-3, -3, 0], [3, 3, 2], 15, orientation=orientation)
+    states, _, _ = evaluate_box(mech, grid)
+    assert result.levels[0].volume == (states == aspect).sum() * grid.cell_volume
+    _, v_fine, _ = fine_volume(mech, 15, 3, "cells", orientation=orientation, aspect=aspect)
+    assert result.lower < v_fine < result.upper
+    assert result.volume == pytest.approx(v_fine, rel=1e-12)
 
 
 @pytest.mark.parametrize(("n", "depth"), [(11, 3), (21, 2)])
