@@ -194,6 +194,24 @@ def bench_table1(args):
                 f"{pt / r['seconds']:.0f}x",
             ]
         )
+    if rows:
+        from sgpgrid.figures import volume_convergence_figure
+
+        points = [
+            {
+                "n": r[0],
+                "volume": float(r[2]),
+                "paper_volume": paper.TABLE1[r[0]][0],
+                "reference": paper.JIANG_GOSSELIN,
+                "reference_label": "Jiang and Gosselin (2008)",
+            }
+            for r in rows
+        ]
+        volume_convergence_figure(
+            points,
+            RESULTS / "table1.png",
+            title="Table 1: position workspace volume at orientation 0",
+        )
     write_table(
         "table1",
         "Table 1: fixed orientation (0, 0, 0), end to end (evaluate + label + count)",

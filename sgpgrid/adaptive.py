@@ -73,7 +73,7 @@ import numpy as np
 
 from sgpgrid._jit import num_threads
 from sgpgrid._kernels import adaptive as _k
-from sgpgrid._kernels.kinematics import rotated_anchors, rotation
+from sgpgrid._kernels.kinematics import anchor_offsets, rotated_anchors, rotation
 from sgpgrid.grid import Grid
 from sgpgrid.mechanism import Mechanism
 
@@ -231,13 +231,23 @@ class _Run:
         self.rm = np.empty((6, 3))
         rotation(*orientation, rot)
         rotated_anchors(rot, mechanism.platform, self.rm)  # as Mechanism.state computes them
-        self.kinematics = (self.rm, mechanism.base, mechanism.leg_min, mechanism.leg_max)
+        offsets = np.empty((6, 3))
+        anchor_offsets(self.rm, mechanism.base, offsets)
+        self.kinematics = (self.rm, offsets, mechanism.leg_min, mechanism.leg_max)
 
     def _classify(self, cells, level, legs_test, region_lo, region_hi, states, legs):
         return _k.classify_cells(
-            cells, level, self.lo, self.h, *self.kinematics, legs_test, region_lo, region_hi,
-            states, legs,
-        )  # fmt: skip
+            cells,
+            level,
+            self.lo,
+            self.h,
+            *self.kinematics,
+            legs_test,
+            region_lo,
+            region_hi,
+            states,
+            legs,
+        )
 
     def _split(self, differs, legs, inside):
         # split: in the region, not excluded by a leg, and a neighbour or a leg limit may differ
@@ -297,9 +307,14 @@ class _Run:
             _k.children(batch, parent, ny, nz, cells)
             rows = slice(start, start + batch.size)
             return self._classify(
-                cells, level, self.legs, region_lo, region_hi,
-                states[rows].reshape(-1), legs[rows].reshape(-1),
-            )  # fmt: skip
+                cells,
+                level,
+                self.legs,
+                region_lo,
+                region_hi,
+                states[rows].reshape(-1),
+                legs[rows].reshape(-1),
+            )
 
         def boundary(start):
             batch = keys[start : start + _BATCH]
@@ -310,9 +325,19 @@ class _Run:
             outward = np.empty((batch.size * 8, 3), np.int8)
             missing = np.empty((batch.size * 24, 3), np.int64)
             k = _k.outward_neighbours(
-                batch, start, keys, states, self.aspect, parent, ny, nz, region_lo, region_hi,
-                outward, missing,
-            )  # fmt: skip
+                batch,
+                start,
+                keys,
+                states,
+                self.aspect,
+                parent,
+                ny,
+                nz,
+                region_lo,
+                region_hi,
+                outward,
+                missing,
+            )
             if k:
                 found, unused = np.empty(k, np.int8), np.empty(k, np.int8)
                 self._classify(missing[:k], level, False, region_lo, region_hi, found, unused)

@@ -22,9 +22,13 @@ from sgpgrid.mechanism import Mechanism
 from sgpgrid.progress import ChunkProgress
 
 STORE_FORMAT = 1
-# ~24 M cells a chunk: large enough that Zarr's per-chunk cost and the 6-D face fraction
-# stay small (SPEC 8), small enough that a few chunks per thread fit well under 2 GB.
+# At most ~24 M cells a chunk (a few chunks per thread stay well under 2 GB) and at least
+# 8 chunks, so two threads balance their load: measured on 21^6, 8 chunks of 12 M cells
+# label in 0.9 s where 64 chunks of 1.8 M take 1.5 s (per-chunk costs and more faces) and 4
+# chunks of 24 M take 1.5 s too (one thread waits for the densest chunk). The count is fixed,
+# not tied to this machine's cores, because the chunk shape is part of a workspace's hash.
 TARGET_CHUNK_CELLS = 24_000_000
+MIN_CHUNKS = 8
 
 
 def compressor():
@@ -33,12 +37,21 @@ def compressor():
 
 
 def default_chunks(shape: tuple[int, ...]) -> tuple[int, ...]:
-    """Near-cubic chunks of about ``TARGET_CHUNK_CELLS`` cells, splitting each axis evenly."""
-    side = TARGET_CHUNK_CELLS ** (1 / len(shape))
-    chunks = []
-    for n in shape:
-        pieces = max(1, math.ceil(n / side - 0.1))
-        chunks.append(math.ceil(n / pieces))
+    """Halve the longest chunk side until a chunk fits the target and there are enough.
+
+    Ties split the leading axis first, so rows along the last axes (the kernels' inner
+    loops) stay long.
+    """
+    chunks = list(shape)
+
+    def count():
+        return math.prod(math.ceil(n / c) for n, c in zip(shape, chunks, strict=True))
+
+    while math.prod(chunks) > TARGET_CHUNK_CELLS or count() < MIN_CHUNKS:
+        axis = max(range(len(chunks)), key=lambda a: chunks[a])
+        if chunks[axis] == 1:
+            break  # a grid of fewer than MIN_CHUNKS cells
+        chunks[axis] = math.ceil(chunks[axis] / 2)
     return tuple(chunks)
 
 

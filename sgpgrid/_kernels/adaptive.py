@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from sgpgrid._jit import serial
-from sgpgrid._kernels.kinematics import SINGULAR_RTOL, det6
+from sgpgrid._kernels.kinematics import position_state
 
 LEGS_OUT = 0  # some leg is outside its limits on the whole cell: state 0 throughout
 LEGS_IN = 1  # every leg is inside its limits on the whole cell
@@ -107,37 +107,10 @@ def centre(i, level, lo, half_step):
 
 
 @serial
-def point_state(x, y, z, rm, base, leg_min, leg_max, k):
-    """``Mechanism.state`` at ``(x, y, z)`` and the orientation of ``rm``; ``k`` is scratch."""
-    for i in range(6):
-        ux = x + (rm[i, 0] - base[i, 0])
-        uy = y + (rm[i, 1] - base[i, 1])
-        uz = z + (rm[i, 2] - base[i, 2])
-        rho = math.sqrt(ux * ux + uy * uy + uz * uz)
-        if not (leg_min < rho < leg_max):
-            return 0
-    bound = 1.0
-    for i in range(6):
-        ux = x + (rm[i, 0] - base[i, 0])
-        uy = y + (rm[i, 1] - base[i, 1])
-        uz = z + (rm[i, 2] - base[i, 2])
-        mx = uy * rm[i, 2] - uz * rm[i, 1]
-        my = uz * rm[i, 0] - ux * rm[i, 2]
-        mz = ux * rm[i, 1] - uy * rm[i, 0]
-        k[i, 0], k[i, 1], k[i, 2] = ux, uy, uz
-        k[i, 3], k[i, 4], k[i, 5] = mx, my, mz
-        bound *= math.sqrt(ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz)
-    det = det6(k)
-    if abs(det) <= SINGULAR_RTOL * bound:
-        return 0
-    return 1 if det > 0.0 else -1
-
-
-@serial
-def leg_verdict(x, y, z, half, rm, base, leg_min, leg_max):
+def leg_verdict(x, y, z, half, offsets, leg_min, leg_max):
     """``LEGS_*`` on the cell of centre ``(x, y, z)`` and half-widths ``half``.
 
-    At a fixed orientation leg ``i`` is ``p - q_i`` with ``q_i = b_i - R m_i``, so its length
+    At a fixed orientation leg ``i`` is ``p + offsets[i]`` (``R m_i - b_i``), so its length
     ranges exactly over the distances from ``q_i`` to the cell (nearest point to farthest
     corner): no interval over-estimation.
     """
@@ -146,7 +119,7 @@ def leg_verdict(x, y, z, half, rm, base, leg_min, leg_max):
         near = 0.0
         far = 0.0
         for a in range(3):
-            d = abs((x, y, z)[a] - (base[i, a] - rm[i, a]))
+            d = abs((x, y, z)[a] + offsets[i, a])
             gap = max(d - half[a], 0.0)
             near += gap * gap
             far += (d + half[a]) * (d + half[a])
@@ -161,7 +134,19 @@ def leg_verdict(x, y, z, half, rm, base, leg_min, leg_max):
 
 @serial
 def classify_cells(
-    cells, level, lo, h, rm, base, leg_min, leg_max, legs_test, region_lo, region_hi, states, legs
+    cells,
+    level,
+    lo,
+    h,
+    rm,
+    offsets,
+    leg_min,
+    leg_max,
+    legs_test,
+    region_lo,
+    region_hi,
+    states,
+    legs,
 ):
     """State and leg verdict of each cell ``(K, 3)`` at ``level``; returns the evaluations.
 
@@ -185,11 +170,11 @@ def classify_cells(
         y = centre(cy, level, lo[1], half[1])
         z = centre(cz, level, lo[2], half[2])
         if legs_test:
-            legs[r] = leg_verdict(x, y, z, half, rm, base, leg_min, leg_max)
+            legs[r] = leg_verdict(x, y, z, half, offsets, leg_min, leg_max)
         if legs[r] == LEGS_OUT:
             states[r] = 0
         else:
-            states[r] = point_state(x, y, z, rm, base, leg_min, leg_max, k)
+            states[r] = position_state(x, y, z, rm, offsets, leg_min, leg_max, k)
             evaluations += 1
     return evaluations
 

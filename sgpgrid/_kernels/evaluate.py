@@ -15,7 +15,14 @@ import math
 import numpy as np
 
 from sgpgrid._jit import serial
-from sgpgrid._kernels.kinematics import SINGULAR_RTOL, det6, rotated_anchors, rotation
+from sgpgrid._kernels.kinematics import (
+    anchor_offsets,
+    det6,
+    rotated_anchors,
+    rotation,
+    state_from_det,
+    twist_rows,
+)
 
 # Relative margin on leg_max^2 for pruning: far above rounding, far below a cell width.
 _PRUNE_MARGIN = 1e-9
@@ -126,9 +133,7 @@ def evaluate_block(
             for ig in range(gammas.shape[0]):
                 rotation(alphas[ia], betas[ib], gammas[ig], rot)
                 rotated_anchors(rot, platform, rm)
-                for i in range(6):
-                    for r in range(3):
-                        c[i, r] = rm[i, r] - base[i, r]
+                anchor_offsets(rm, base, c)
                 for ix in range(xs.shape[0]):
                     x = xs[ix]
                     out_x = False
@@ -175,27 +180,12 @@ def evaluate_block(
                             if not inside:
                                 continue
                             evaluated += 1
-                            # K rows [u_i, u_i x R m_i]; the bound makes the test scale-free.
-                            bound = 1.0
-                            for i in range(6):
-                                ux = x + c[i, 0]
-                                uy = y + c[i, 1]
-                                uz = z + c[i, 2]
-                                mx = uy * rm[i, 2] - uz * rm[i, 1]
-                                my = uz * rm[i, 0] - ux * rm[i, 2]
-                                mz = ux * rm[i, 1] - uy * rm[i, 0]
-                                k[i, 0], k[i, 1], k[i, 2] = ux, uy, uz
-                                k[i, 3], k[i, 4], k[i, 5] = mx, my, mz
-                                bound *= math.sqrt(
-                                    ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz
-                                )
+                            bound = twist_rows(x, y, z, rm, c, k)
                             if octahedral:
                                 det = octa_scale * det_k_octahedral(
                                     x, y, z, rm, base, tri_vertex, tri_legs, m4
                                 )
                             else:
                                 det = det6(k)
-                            if abs(det) <= SINGULAR_RTOL * bound:
-                                continue
-                            out[ix, iy, iz, ia, ib, ig] = 1 if det > 0.0 else -1
+                            out[ix, iy, iz, ia, ib, ig] = state_from_det(det, bound)
     return evaluated

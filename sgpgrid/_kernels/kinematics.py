@@ -77,20 +77,25 @@ def det6(matrix):
 
 
 @serial
-def twist_jacobian(pose, base, platform, out):
-    """Fill ``out`` with K: rows ``[u_i, u_i x R m_i]`` (SPEC 2). Returns Hadamard's bound.
+def anchor_offsets(rm, base, out):
+    """``out[i] = R m_i - b_i``: leg ``i`` is ``p + out[i]`` at position ``p``."""
+    for i in range(6):
+        for r in range(3):
+            out[i, r] = rm[i, r] - base[i, r]
 
-    Hadamard's bound ``prod_i |K_i|`` makes the singularity test scale-free.
+
+@serial
+def twist_rows(x, y, z, rm, offsets, out):
+    """Fill ``out`` with K at position ``(x, y, z)``: rows ``[u_i, u_i x R m_i]`` (SPEC 2).
+
+    ``rm`` are the rotated platform anchors and ``offsets`` their :func:`anchor_offsets`.
+    Returns Hadamard's bound ``prod_i |K_i|``, which makes the singularity test scale-free.
     """
-    rot = np.empty((3, 3))
-    rm = np.empty((6, 3))
-    rotation(pose[3], pose[4], pose[5], rot)
-    rotated_anchors(rot, platform, rm)
     bound = 1.0
     for i in range(6):
-        ux = pose[0] + (rm[i, 0] - base[i, 0])
-        uy = pose[1] + (rm[i, 1] - base[i, 1])
-        uz = pose[2] + (rm[i, 2] - base[i, 2])
+        ux = x + offsets[i, 0]
+        uy = y + offsets[i, 1]
+        uz = z + offsets[i, 2]
         mx = uy * rm[i, 2] - uz * rm[i, 1]
         my = uz * rm[i, 0] - ux * rm[i, 2]
         mz = ux * rm[i, 1] - uy * rm[i, 0]
@@ -98,6 +103,40 @@ def twist_jacobian(pose, base, platform, out):
         out[i, 3], out[i, 4], out[i, 5] = mx, my, mz
         bound *= math.sqrt(ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz)
     return bound
+
+
+@serial
+def state_from_det(det, bound):
+    """The aspect of SPEC 2: 0 if det K is zero to within rounding, else its sign."""
+    if abs(det) <= SINGULAR_RTOL * bound:
+        return 0
+    return 1 if det > 0.0 else -1
+
+
+@serial
+def position_state(x, y, z, rm, offsets, leg_min, leg_max, k):
+    """Cell state at position ``(x, y, z)`` of the orientation of ``rm``; ``k`` is scratch."""
+    for i in range(6):
+        ux = x + offsets[i, 0]
+        uy = y + offsets[i, 1]
+        uz = z + offsets[i, 2]
+        rho = math.sqrt(ux * ux + uy * uy + uz * uz)
+        if not (leg_min < rho < leg_max):
+            return 0
+    bound = twist_rows(x, y, z, rm, offsets, k)
+    return state_from_det(det6(k), bound)
+
+
+@serial
+def twist_jacobian(pose, base, platform, out):
+    """Fill ``out`` with K at ``pose``; returns Hadamard's bound (see :func:`twist_rows`)."""
+    rot = np.empty((3, 3))
+    rm = np.empty((6, 3))
+    offsets = np.empty((6, 3))
+    rotation(pose[3], pose[4], pose[5], rot)
+    rotated_anchors(rot, platform, rm)
+    anchor_offsets(rm, base, offsets)
+    return twist_rows(pose[0], pose[1], pose[2], rm, offsets, out)
 
 
 @serial
@@ -142,19 +181,12 @@ def state_pose(pose, base, platform, leg_min, leg_max):
     """Cell state at one pose: +1 / -1 = legs inside limits and sign det K; 0 otherwise."""
     rot = np.empty((3, 3))
     rm = np.empty((6, 3))
+    offsets = np.empty((6, 3))
+    k = np.empty((6, 6))
     rotation(pose[3], pose[4], pose[5], rot)
     rotated_anchors(rot, platform, rm)
-    for i in range(6):
-        ux = pose[0] + (rm[i, 0] - base[i, 0])
-        uy = pose[1] + (rm[i, 1] - base[i, 1])
-        uz = pose[2] + (rm[i, 2] - base[i, 2])
-        rho = math.sqrt(ux * ux + uy * uy + uz * uz)
-        if not (leg_min < rho < leg_max):
-            return 0
-    det, bound = det_k_pose(pose, base, platform)
-    if abs(det) <= SINGULAR_RTOL * bound:
-        return 0
-    return 1 if det > 0.0 else -1
+    anchor_offsets(rm, base, offsets)
+    return position_state(pose[0], pose[1], pose[2], rm, offsets, leg_min, leg_max, k)
 
 
 @parallel

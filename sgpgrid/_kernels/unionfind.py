@@ -152,8 +152,8 @@ def label_chunk(state, shape, out):
                 elif ro < ri:
                     out[ri] = ro + 1
         _advance(coord, lead)
-    # Resolve: a root (pointing at itself) opens the next label, stored negated while the
-    # pass runs; any other cell copies its parent's, which is earlier and already resolved.
+    # Resolve in place: a root (pointing at itself) opens the next label; any other cell
+    # copies its parent's label, final already because the parent is an earlier cell.
     k = 0
     for i in range(n):
         if state[i] == 0:
@@ -161,11 +161,9 @@ def label_chunk(state, shape, out):
         parent = out[i] - 1
         if parent == i:
             k += 1
-            out[i] = -k
+            out[i] = k
         else:
             out[i] = out[parent]
-    for i in range(n):
-        out[i] = -out[i]
     return k
 
 
