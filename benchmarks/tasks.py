@@ -51,7 +51,8 @@ def _warm_up() -> float:
         ws = evaluate(Mechanism.paper(), grid_of("table2", 5), Path(tmp) / "w.zarr", progress=False)
         label_store(ws.group, progress=False)
         bounded_volume_of(ws, progress=False)
-    label_array(np.ones((3, 3), np.int8), 2)
+    # a chunk with several components per aspect takes the relabel pass's union-find path
+    label_array(np.random.default_rng(0).choice(np.array([-1, 0, 1], np.int8), (8, 8)), 4)
     return time.perf_counter() - start
 
 
