@@ -144,6 +144,23 @@ def test_exact_singularities_get_state_zero(paper):
     assert found > 10
 
 
+def test_determinants_stay_finite_with_subnormal_entries():
+    """Found by hypothesis on a fresh machine: a subnormal pivot made det6 return NaN."""
+    tiny = 5e-324
+    base = np.zeros((6, 3))
+    platform = np.zeros((6, 3))
+    base[1, 0] = platform[2, 1] = tiny
+    mech = Mechanism(base, platform, 0.1, 10.0)
+    pose = np.array([tiny, 0.0, 1.0, 0.0, tiny, 0.0])
+    assert np.isfinite(mech.det_b(pose))
+    assert np.isfinite(mech.det_k(pose)[0])
+    k = np.diag([tiny, 1.0, 1.0, 1.0, 1.0, 1.0])
+    k[1, 0] = 0.0
+    from sgpgrid._kernels.kinematics import det6
+
+    assert det6(k) == tiny
+
+
 def test_invalid_mechanisms_are_refused():
     good = np.zeros((6, 3))
     with pytest.raises(ValueError, match="shape"):

@@ -18,6 +18,7 @@ from sgpgrid._jit import serial
 from sgpgrid._kernels.kinematics import (
     anchor_offsets,
     det6,
+    legs_inside,
     rotated_anchors,
     rotation,
     state_from_det,
@@ -168,16 +169,7 @@ def evaluate_block(
                             k0, k1 = 0, nz - 1
                         for iz in range(k0, k1 + 1):
                             z = zs[iz]
-                            inside = True
-                            for i in range(6):
-                                ux = x + c[i, 0]
-                                uy = y + c[i, 1]
-                                uz = z + c[i, 2]
-                                rho = math.sqrt(ux * ux + uy * uy + uz * uz)
-                                if not (leg_min < rho < leg_max):
-                                    inside = False
-                                    break
-                            if not inside:
+                            if not legs_inside(x, y, z, c, leg_min, leg_max):
                                 continue
                             evaluated += 1
                             bound = twist_rows(x, y, z, rm, c, k)

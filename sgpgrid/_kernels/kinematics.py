@@ -67,9 +67,10 @@ def det6(matrix):
                 a[col, k], a[pivot, k] = a[pivot, k], a[col, k]
             det = -det
         det *= a[col, col]
-        inv = 1.0 / a[col, col]
         for row in range(col + 1, 6):
-            f = a[row, col] * inv
+            # a quotient, not a reciprocal: 1 / pivot overflows for a subnormal pivot (and
+            # 0 * inf is NaN), while |a[row, col]| <= |pivot| keeps the quotient in [-1, 1]
+            f = a[row, col] / a[col, col]
             if f != 0.0:
                 for k in range(col, 6):
                     a[row, k] -= f * a[col, k]
@@ -114,28 +115,42 @@ def state_from_det(det, bound):
 
 
 @serial
-def position_state(x, y, z, rm, offsets, leg_min, leg_max, k):
-    """Cell state at position ``(x, y, z)`` of the orientation of ``rm``; ``k`` is scratch."""
+def legs_inside(x, y, z, offsets, leg_min, leg_max):
+    """Whether all six legs at position ``(x, y, z)`` lie in the open interval of limits."""
     for i in range(6):
         ux = x + offsets[i, 0]
         uy = y + offsets[i, 1]
         uz = z + offsets[i, 2]
         rho = math.sqrt(ux * ux + uy * uy + uz * uz)
         if not (leg_min < rho < leg_max):
-            return 0
+            return False
+    return True
+
+
+@serial
+def position_state(x, y, z, rm, offsets, leg_min, leg_max, k):
+    """Cell state at position ``(x, y, z)`` of the orientation of ``rm``; ``k`` is scratch."""
+    if not legs_inside(x, y, z, offsets, leg_min, leg_max):
+        return 0
     bound = twist_rows(x, y, z, rm, offsets, k)
     return state_from_det(det6(k), bound)
 
 
 @serial
-def twist_jacobian(pose, base, platform, out):
-    """Fill ``out`` with K at ``pose``; returns Hadamard's bound (see :func:`twist_rows`)."""
+def pose_anchors(pose, base, platform, rm, offsets):
+    """Fill the rotated anchors ``rm`` and their :func:`anchor_offsets` for ``pose``."""
     rot = np.empty((3, 3))
-    rm = np.empty((6, 3))
-    offsets = np.empty((6, 3))
     rotation(pose[3], pose[4], pose[5], rot)
     rotated_anchors(rot, platform, rm)
     anchor_offsets(rm, base, offsets)
+
+
+@serial
+def twist_jacobian(pose, base, platform, out):
+    """Fill ``out`` with K at ``pose``; returns Hadamard's bound (see :func:`twist_rows`)."""
+    rm = np.empty((6, 3))
+    offsets = np.empty((6, 3))
+    pose_anchors(pose, base, platform, rm, offsets)
     return twist_rows(pose[0], pose[1], pose[2], rm, offsets, out)
 
 
@@ -179,13 +194,10 @@ def det_b_pose(pose, base, platform):
 @serial
 def state_pose(pose, base, platform, leg_min, leg_max):
     """Cell state at one pose: +1 / -1 = legs inside limits and sign det K; 0 otherwise."""
-    rot = np.empty((3, 3))
     rm = np.empty((6, 3))
     offsets = np.empty((6, 3))
     k = np.empty((6, 6))
-    rotation(pose[3], pose[4], pose[5], rot)
-    rotated_anchors(rot, platform, rm)
-    anchor_offsets(rm, base, offsets)
+    pose_anchors(pose, base, platform, rm, offsets)
     return position_state(pose[0], pose[1], pose[2], rm, offsets, leg_min, leg_max, k)
 
 
@@ -193,14 +205,13 @@ def state_pose(pose, base, platform, leg_min, leg_max):
 def ik_batch(poses, base, platform, out):
     """Leg lengths (paper Eqs. 3-8 with SPEC's pairing) for a batch of poses ``(N, 6)``."""
     for n in prange(poses.shape[0]):
-        rot = np.empty((3, 3))
         rm = np.empty((6, 3))
-        rotation(poses[n, 3], poses[n, 4], poses[n, 5], rot)
-        rotated_anchors(rot, platform, rm)
+        offsets = np.empty((6, 3))
+        pose_anchors(poses[n], base, platform, rm, offsets)
         for i in range(6):
-            ux = poses[n, 0] + (rm[i, 0] - base[i, 0])
-            uy = poses[n, 1] + (rm[i, 1] - base[i, 1])
-            uz = poses[n, 2] + (rm[i, 2] - base[i, 2])
+            ux = poses[n, 0] + offsets[i, 0]
+            uy = poses[n, 1] + offsets[i, 1]
+            uz = poses[n, 2] + offsets[i, 2]
             out[n, i] = math.sqrt(ux * ux + uy * uy + uz * uz)
 
 
