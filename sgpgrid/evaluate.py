@@ -155,17 +155,19 @@ def evaluate(
     pending = record.pending()
     start = time.perf_counter()
     task = EvaluateChunk(workspace, skip=skip)
-    for index, counts in map_chunks(
-        task,
-        pending,
-        total=len(pending),
-        workers=workers,
-        description="evaluate",
-        progress=progress,
-        client=client,
-    ):
-        record.mark(index, counts)
-    record.flush()
+    try:
+        for index, counts in map_chunks(
+            task,
+            pending,
+            total=len(pending),
+            workers=workers,
+            description="evaluate",
+            progress=progress,
+            client=client,
+        ):
+            record.mark(index, counts)
+    finally:
+        record.flush()  # on Ctrl-C too: every chunk written so far is kept for the resume
     totals = record.data.reshape(-1, _PAYLOAD).sum(axis=0)
     workspace.set_stage(
         "evaluate",

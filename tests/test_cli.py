@@ -4,26 +4,14 @@ import json
 
 import numpy as np
 import yaml
+from conftest import table2_config
 
 from sgpgrid import evaluate_box, load_config, open_workspace
 from sgpgrid.cli import main
 
 
 def small_config(tmp_path, n=7, name="small"):
-    data = {
-        "name": name,
-        "mechanism": {"preset": "paper33"},
-        "grid": {
-            "x": [-3, 3],
-            "y": [-3, 3],
-            "z": [0, 2],
-            "alpha": [-30, 30],
-            "beta": [-30, 30],
-            "gamma": [-30, 30],
-            "n": n,
-        },
-        "output": str(tmp_path / "out"),
-    }
+    data = table2_config(n, name=name, output=str(tmp_path / "out"))
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(data))
     return path

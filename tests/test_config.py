@@ -5,25 +5,15 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import table2_config
 
 from sgpgrid import ConfigError, load_config
 from sgpgrid.cli import main
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 
-BASE = {
-    "name": "t",
-    "mechanism": {"preset": "paper33", "leg_limits": [0.917823, 2.134458]},
-    "grid": {
-        "x": [-3, 3],
-        "y": [-3, 3],
-        "z": [0, 2],
-        "alpha": [-30, 30],
-        "beta": [-30, 30],
-        "gamma": [-30, 30],
-        "n": 5,
-    },
-}
+BASE = table2_config(5)
+BASE["mechanism"]["leg_limits"] = [0.917823, 2.134458]
 
 
 def write(tmp_path, data, name="c.yaml"):

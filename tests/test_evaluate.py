@@ -161,3 +161,25 @@ def test_sigkill_mid_run_resumes_bit_identical(paper, tmp_path):
         **fresh.stages["evaluate"],
         "seconds_last_run": resumed.stages["evaluate"]["seconds_last_run"],
     }
+
+
+def test_ctrl_c_keeps_every_finished_chunk(paper, tmp_path, monkeypatch):
+    from sgpgrid.evaluate import EvaluateChunk
+
+    original = EvaluateChunk.__call__
+    calls = [0]
+
+    def interrupted(self, index):
+        if calls[0] == 5:
+            raise KeyboardInterrupt
+        calls[0] += 1
+        return original(self, index)
+
+    monkeypatch.setattr(EvaluateChunk, "__call__", interrupted)
+    store = tmp_path / "ws.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(paper, eq17_grid(9), store, chunks=(3,) * 6, workers=1, progress=False)
+    assert _done_chunks(store) == 5  # flushed on the way out, not only every second
+    monkeypatch.undo()
+    resumed = evaluate(paper, eq17_grid(9), store, chunks=(3,) * 6, progress=False)
+    np.testing.assert_array_equal(resumed.state[...], evaluate_box(paper, eq17_grid(9))[0])

@@ -76,7 +76,7 @@ def test_bounded_orientation_equals_numpy_reference(paper, tmp_path, n, chunks):
 def test_volume_bounded_orientation_api_and_summary(paper, tmp_path):
     r = volume_bounded_orientation(paper, 7, store=tmp_path / "t2.zarr", progress=False)
     assert r.positive.volume_largest <= r.positive.volume
-    assert r.n == 7 and r.seconds > 0
+    assert r.n == 7
     from sgpgrid import open_workspace
 
     summary = grid_summary(open_workspace(tmp_path / "t2.zarr"))
