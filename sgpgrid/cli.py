@@ -22,7 +22,7 @@ def _parser() -> argparse.ArgumentParser:
     def common(p):
         p.add_argument(
             "--workers",
-            type=int,
+            type=_positive,
             default=None,
             help="threads (default: NUMBA_NUM_THREADS or the cores)",
         )
@@ -49,6 +49,16 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
 def _version() -> str:
     from sgpgrid import __version__
 
@@ -60,7 +70,10 @@ def _client(address):
         return None
     from distributed import Client
 
-    return Client() if address == "local" else Client(address)
+    try:
+        return Client() if address == "local" else Client(address, timeout="10s")
+    except OSError as exc:
+        raise SgpgridError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
 
 
 def main(argv=None) -> int:

@@ -22,6 +22,7 @@ from sgpgrid.mechanism import PAPER_LEG_LIMITS, Mechanism
 
 PRESETS = {"paper33": Mechanism.paper}
 STAGES = ("evaluate", "label", "volume", "figures")
+MAX_NODES = 100_000  # per axis; far beyond any grid that fits a disk, and safe from overflow
 _TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages"}
 _MECH_KEYS = {"preset", "base", "platform", "leg_limits", "name"}
 _GRID_KEYS = set(AXES) | {"n", "orientation"}
@@ -76,9 +77,11 @@ def load_config(path: str | Path) -> Config:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read the config: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -108,6 +111,8 @@ def config_from_dict(data: Any, *, source: str = "<api>") -> Config:
     for s in stages:
         if s not in STAGES:
             raise err("stages", f"unknown stage {s!r}; choose from {list(STAGES)}")
+    if len(set(stages)) != len(stages) or stages != sorted(stages, key=STAGES.index):
+        raise err("stages", f"each stage at most once, in the order {list(STAGES)}")
     return Config(name, mechanism, grid, chunks, output_path, tuple(stages), source)
 
 
@@ -150,7 +155,7 @@ def _mechanism(data, err: _Errors) -> Mechanism:
         if "base" in data or "platform" in data:
             raise err("mechanism", "give either 'preset' or 'base' and 'platform', not both")
         preset = data["preset"]
-        if preset not in PRESETS:
+        if not isinstance(preset, str) or preset not in PRESETS:
             raise err("mechanism.preset", f"unknown preset {preset!r}; choose from {list(PRESETS)}")
         m = PRESETS[preset]()
         return Mechanism(m.base, m.platform, leg_min, leg_max, name=preset)
@@ -184,6 +189,8 @@ def _grid(data, err: _Errors) -> Grid:
         lo, hi = _vector(data[a], 2, f"grid.{a}", err)
         if lo >= hi:
             raise err(f"grid.{a}", f"lower bound {lo} must be below upper bound {hi}")
+        if not math.isfinite(hi - lo):
+            raise err(f"grid.{a}", f"the range {hi - lo} is not a finite number")
         scale = math.pi / 180 if a in AXES[3:] else 1.0  # degrees in YAML, radians in the API
         lower.append(lo * scale)
         upper.append(hi * scale)
@@ -196,6 +203,8 @@ def _grid(data, err: _Errors) -> Grid:
             raise err("grid.n", f"must be integers, got {k!r}")
         if k < 2:
             raise err("grid.n", f"must be at least 2 on every axis, got {k} (axis {i})")
+        if k > MAX_NODES:
+            raise err("grid.n", f"at most {MAX_NODES} nodes per axis, got {k} (axis {i})")
     if isinstance(n, list) and len(n) != len(axes):
         raise err("grid.n", f"give one integer or {len(axes)}, got {len(n)}")
     orientation = (0.0, 0.0, 0.0)

@@ -2,7 +2,8 @@
 
 The executor only schedules; it never changes what a chunk task computes. A task is a
 picklable callable taking one chunk index (a tuple of ints) and returning a small result.
-At most ``2 * workers`` chunks are in flight, so memory stays bounded by a few chunks.
+Locally at most ``2 * workers`` chunks are in flight, so memory stays bounded by a few
+chunks; on Dask every chunk is submitted at once and the scheduler bounds the work.
 """
 
 from __future__ import annotations

@@ -176,9 +176,16 @@ def position_workspace_figure(
         xyz = [coords[a][idx[:, a]] for a in range(3)]
         if len(idx):
             scatter = ax.scatter(
-                *xyz, c=xyz[2], cmap="viridis", vmin=bounds[2][0], vmax=bounds[2][1],
-                s=size * thinning, marker="s", linewidths=0, depthshade=False,
-            )  # fmt: skip
+                *xyz,
+                c=xyz[2],
+                cmap="viridis",
+                vmin=bounds[2][0],
+                vmax=bounds[2][1],
+                s=size * thinning,
+                marker="s",
+                linewidths=0,
+                depthshade=False,
+            )
         else:
             ax.text2D(0.5, 0.5, "empty", transform=ax.transAxes, ha="center", color="grey")
         ax.set_xlim(*bounds[0])
@@ -279,8 +286,9 @@ def position_slices_figure(
         ax = fig.add_subplot(rows, 3, p + 1)
         present.update(np.unique(image).tolist())
         (xlo, xhi), (vlo, vhi) = _cell_bounds(grid, 0), _cell_bounds(grid, v)
-        ax.imshow(table[image.T], extent=(xlo, xhi, vlo, vhi), origin="lower",
-                  interpolation="nearest")  # fmt: skip
+        ax.imshow(
+            table[image.T], extent=(xlo, xhi, vlo, vhi), origin="lower", interpolation="nearest"
+        )
         for a, (lo, hi), setter in ((0, (xlo, xhi), ax.set_xlim), (v, (vlo, vhi), ax.set_ylim)):
             pad = 3 * grid.spacing[a]
             setter(max(lo, bounds[a][0] - pad), min(hi, bounds[a][1] + pad))
@@ -339,8 +347,9 @@ def volume_convergence_figure(rows, path, *, title: str) -> Path:
     fig = Figure(figsize=CONVERGENCE_FIGSIZE, dpi=DPI, layout="constrained")
     ax = fig.add_subplot()
     ax.plot(n, [float(r["volume"]) for r in rows], "o-", label="sgpgrid")
-    paper = [(float(r["n"]), float(r["paper_volume"])) for r in rows
-             if r.get("paper_volume") is not None]  # fmt: skip
+    paper = [
+        (float(r["n"]), float(r["paper_volume"])) for r in rows if r.get("paper_volume") is not None
+    ]
     if paper:
         ax.plot(*zip(*paper, strict=True), "s--", mfc="none", label="paper")
     references = {}

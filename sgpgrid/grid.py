@@ -54,6 +54,8 @@ class Grid:
                 raise GridError(f"axis {axis}: bounds must be finite")
             if lo >= hi:
                 raise GridError(f"axis {axis}: lower bound {lo} must be below upper bound {hi}")
+            if not np.isfinite(hi - lo):
+                raise GridError(f"axis {axis}: the range {hi - lo} is not a finite number")
             if k < 2:
                 raise GridError(f"axis {axis}: n must be at least 2, got {k}")
         orientation = tuple(float(v) for v in self.orientation)
@@ -122,6 +124,11 @@ class Grid:
         if p.size not in (self.ndim, 6):
             raise GridError(f"a pose has 6 components (or {self.ndim}), got {p.size}")
         coords = p[: self.ndim]
+        if self.ndim == 3 and p.size == 6 and not np.allclose(p[3:], self.orientation, atol=1e-9):
+            raise GridError(
+                f"pose orientation {p[3:].tolist()} differs from the grid's fixed "
+                f"orientation {list(self.orientation)}"
+            )
         k = np.rint((coords - np.array(self.lower)) / self.spacing).astype(np.int64)
         if np.any(k < 0) or np.any(k >= np.array(self.n)) or not np.all(np.isfinite(coords)):
             outside = [

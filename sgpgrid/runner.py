@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from sgpgrid.config import Config
+from sgpgrid.errors import StoreError
 from sgpgrid.evaluate import evaluate
 from sgpgrid.store import Workspace
 
@@ -37,7 +38,12 @@ def config_record(config: Config) -> dict:
 
 
 def workspace_of(config: Config) -> Workspace:
-    """The config's store (created empty if missing); refuses a store of another config."""
+    """The config's existing store; refuses a missing store or one of another config."""
+    if not config.store_path.exists():
+        raise StoreError(
+            f"{config.store_path}: no workspace store yet; run `sgpgrid evaluate "
+            f"{config.source}` first"
+        )
     return Workspace.create(
         config.store_path,
         config.mechanism,

@@ -103,6 +103,9 @@ class Workspace:
         if len(chunks) != grid.ndim or any(c < 1 for c in chunks):
             raise StoreError(f"chunks {chunks} do not fit a {grid.ndim}-axis grid")
         chunks = tuple(min(c, n) for c, n in zip(chunks, grid.shape, strict=True))
+        if math.prod(chunks) >= 2**31:
+            # local labels and the in-chunk union-find forest are int32
+            raise StoreError(f"chunks {chunks} hold {math.prod(chunks)} cells; at most 2^31 - 1")
         definition = {
             "mechanism": mechanism.to_dict(),
             "grid": grid.to_dict(),
@@ -116,7 +119,10 @@ class Workspace:
                     _mismatch_message(path, existing.meta["workspace"], definition)
                 )
             return existing
-        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot create {path.parent}: {exc.strerror}") from None
         meta = {
             "format": STORE_FORMAT,
             "version": __version__,

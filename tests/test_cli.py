@@ -44,3 +44,26 @@ def test_info_and_missing_store(tmp_path, capsys):
     assert "Workspace(" in out and json.loads(out[out.index("{") :])["evaluate"]["complete"]
     assert main(["info", str(tmp_path / "nowhere")]) == 2
     assert "no workspace store" in capsys.readouterr().err
+
+
+def test_bad_inputs_exit_2_without_a_traceback_or_a_store(tmp_path, capsys):
+    path = small_config(tmp_path)
+    for argv in (["label", str(path)], ["run", str(path), "--workers", "0"]):
+        try:
+            status = main([*argv, "--quiet"])
+        except SystemExit as exc:  # argparse rejects the value itself
+            status = exc.code
+        assert status == 2
+        err = capsys.readouterr().err
+        assert "error" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()  # nothing was written
+
+
+def test_uncreatable_output_directory_is_a_store_error(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    data = table2_config(5, output=str(blocker / "sub"))
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["evaluate", str(path), "--quiet"]) == 2
+    assert "cannot create" in capsys.readouterr().err

@@ -64,6 +64,11 @@ BAD = [
     ),
     (variant(chunks=[4, 4]), "chunks: must be 'auto' or a list of 6"),
     (variant(stages=["evaluate", "dance"]), "stages: unknown stage 'dance'"),
+    (variant(mechanism__preset=["paper33"]), "mechanism.preset: unknown preset"),
+    (variant(grid__n=10**30), "grid.n: at most 100000 nodes per axis"),
+    (variant(grid__x=[-1e308, 1e308]), "grid.x: the range inf is not a finite number"),
+    (variant(stages=["label", "evaluate"]), "stages: each stage at most once, in the order"),
+    (variant(stages=["evaluate", "evaluate"]), "stages: each stage at most once"),
     ("grid: [unclosed", "not valid YAML"),
     ("- just\n- a list\n", "must be a mapping"),
 ]
@@ -101,3 +106,10 @@ def test_fixed_orientation_grid_in_degrees(tmp_path):
     config = load_config(write(tmp_path, data))
     assert config.grid.ndim == 3
     assert config.grid.orientation[0] == pytest.approx(math.pi / 2)
+
+
+def test_non_utf8_file_is_a_config_error(tmp_path):
+    path = tmp_path / "latin.yaml"
+    path.write_bytes(b'name: "\xff\xfe"\n')
+    with pytest.raises(ConfigError, match="not UTF-8"):
+        load_config(path)

@@ -183,3 +183,12 @@ def test_ctrl_c_keeps_every_finished_chunk(paper, tmp_path, monkeypatch):
     monkeypatch.undo()
     resumed = evaluate(paper, eq17_grid(9), store, chunks=(3,) * 6, progress=False)
     np.testing.assert_array_equal(resumed.state[...], evaluate_box(paper, eq17_grid(9))[0])
+
+
+def test_chunks_too_large_for_int32_labels_are_refused(paper, tmp_path):
+    from sgpgrid import StoreError
+
+    grid = Grid([-3, -3, 0, -1, -1, -1], [3, 3, 2, 1, 1, 1], 40)
+    with pytest.raises(StoreError, match="at most 2"):
+        evaluate(paper, grid, tmp_path / "big.zarr", chunks=(40,) * 6, progress=False)
+    assert not (tmp_path / "big.zarr").exists()

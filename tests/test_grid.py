@@ -60,3 +60,10 @@ def test_pose_outside_the_grid_is_a_clear_error():
 def test_invalid_grids_are_refused(args, message):
     with pytest.raises(GridError, match=message):
         Grid(*args)
+
+
+def test_fixed_orientation_grid_rejects_another_orientation():
+    g = Grid([-3, -3, 0], [3, 3, 2], 11)
+    assert g.nearest_node([0.3, 0.9, 0.4, 0, 0, 0]) == (6, 6, 2)
+    with pytest.raises(GridError, match="orientation"):
+        g.nearest_node([0.3, 0.9, 0.4, 1.0, -1.2, 2.0])
