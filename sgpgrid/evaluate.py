@@ -13,7 +13,7 @@ from sgpgrid.bounds import box_outside_leg_limits
 from sgpgrid.executor import map_chunks
 from sgpgrid.grid import Grid
 from sgpgrid.mechanism import Mechanism
-from sgpgrid.store import Workspace
+from sgpgrid.store import Workspace, chunk_slices
 
 # per-chunk record: positive cells, negative cells, nodes evaluated, skipped (0/1)
 _PAYLOAD = 4
@@ -94,10 +94,7 @@ class EvaluateChunk:
     def __call__(self, index):
         if self._state is None:
             self._state = zarr.open_array(str(Path(self.store) / "state"), mode="r+")
-        slices = tuple(
-            slice(i * c, min((i + 1) * c, n))
-            for i, c, n in zip(index, self._state.chunks, self.grid.shape, strict=True)
-        )
+        slices = chunk_slices(index, self._state.chunks, self.grid.shape)
         block, evaluated, skipped = evaluate_box(self.mechanism, self.grid, slices, skip=self.skip)
         positive = int(np.count_nonzero(block == 1))
         negative = int(np.count_nonzero(block == -1))

@@ -81,9 +81,6 @@ class ChunkProgress:
         """Boolean array over the chunk grid: True where the chunk is finished."""
         return self._done
 
-    def is_done(self, index: tuple[int, ...]) -> bool:
-        return bool(self._done[index])
-
     def pending(self) -> list[tuple[int, ...]]:
         """Chunk indices not yet finished, in C order."""
         return [tuple(int(i) for i in idx) for idx in np.argwhere(~self._done)]
@@ -109,11 +106,6 @@ class ChunkProgress:
             self._array[...] = self._done.astype(np.uint8)
             self._dirty = False
         self._last_flush = time.monotonic()
-
-    def reset(self) -> None:
-        self._done[...] = False
-        self._dirty = True
-        self.flush()
 
     @property
     def complete(self) -> bool:

@@ -55,6 +55,13 @@ def default_chunks(shape: tuple[int, ...]) -> tuple[int, ...]:
     return tuple(chunks)
 
 
+def chunk_slices(index, chunks, shape) -> tuple[slice, ...]:
+    """The slices of chunk ``index`` of an array of ``shape`` cut into ``chunks``."""
+    return tuple(
+        slice(i * c, min((i + 1) * c, n)) for i, c, n in zip(index, chunks, shape, strict=True)
+    )
+
+
 class Workspace:
     """A workspace store on disk. Create with :meth:`create`, reopen with :func:`open_workspace`.
 
@@ -140,17 +147,14 @@ class Workspace:
         return tuple(math.ceil(n / c) for n, c in zip(self.grid.shape, self.chunks, strict=True))
 
     def chunk_slices(self, index) -> tuple[slice, ...]:
-        return tuple(
-            slice(i * c, min((i + 1) * c, n))
-            for i, c, n in zip(index, self.chunks, self.grid.shape, strict=True)
-        )
+        return chunk_slices(index, self.chunks, self.grid.shape)
 
     def all_chunks(self) -> list[tuple[int, ...]]:
         return list(itertools.product(*(range(k) for k in self.chunk_grid)))
 
-    def grid_array(self, name: str, dtype, *, overwrite: bool = False) -> zarr.Array:
+    def grid_array(self, name: str, dtype) -> zarr.Array:
         """Open or create a grid-shaped array with the workspace's chunks."""
-        if name in self.group and not overwrite:
+        if name in self.group:
             arr = self.group[name]
             if arr.dtype != np.dtype(dtype) or tuple(arr.chunks) != self.chunks:
                 raise StoreError(
