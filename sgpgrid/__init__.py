@@ -1,30 +1,40 @@
 """sgpgrid: workspace analysis and singularity-free path planning of Stewart-Gough platforms.
 
-The public API, re-exported. Importing sgpgrid compiles nothing: kernels compile (or load
+The public API, re-exported from the subpackages (``model`` <- ``workspace`` <- ``analysis``
+and ``planning`` <- ``app``). Importing sgpgrid compiles nothing: kernels compile (or load
 from Numba's cache) on first use.
 """
 
-__version__ = "0.1.0"
-
-from sgpgrid.adaptive import AdaptiveVolume, adaptive_volume  # noqa: E402
-from sgpgrid.config import Config, config_from_dict, load_config  # noqa: E402
-from sgpgrid.errors import (  # noqa: E402
+from sgpgrid._version import __version__
+from sgpgrid.analysis import (
+    AdaptiveVolume,
+    adaptive_volume,
+    grid_summary,
+    position_masks,
+    volume_bounded_orientation,
+    volume_fixed_orientation,
+)
+from sgpgrid.app.config import Config, config_from_dict, load_config
+from sgpgrid.app.runner import run_config
+from sgpgrid.errors import (
     ConfigError,
     ConfigMismatchError,
     GridError,
     SgpgridError,
     StoreError,
 )
-from sgpgrid.evaluate import evaluate, evaluate_box  # noqa: E402
-from sgpgrid.grid import Grid  # noqa: E402
-from sgpgrid.label import ComponentTable, label_array, label_store, label_workspace  # noqa: E402
-from sgpgrid.mechanism import Mechanism, aspect  # noqa: E402
-from sgpgrid.store import Workspace, open_workspace  # noqa: E402
-from sgpgrid.volume import (  # noqa: E402
-    grid_summary,
-    position_masks,
-    volume_bounded_orientation,
-    volume_fixed_orientation,
+from sgpgrid.model import Mechanism, aspect
+from sgpgrid.workspace import (
+    ComponentTable,
+    Grid,
+    Workspace,
+    evaluate,
+    evaluate_box,
+    label,
+    label_array,
+    label_store,
+    label_workspace,
+    open_workspace,
 )
 
 __all__ = [
@@ -39,6 +49,7 @@ __all__ = [
     "SgpgridError",
     "StoreError",
     "Workspace",
+    "__version__",
     "adaptive_volume",
     "aspect",
     "config_from_dict",
@@ -52,16 +63,7 @@ __all__ = [
     "load_config",
     "open_workspace",
     "position_masks",
+    "run_config",
     "volume_bounded_orientation",
     "volume_fixed_orientation",
 ]
-
-
-def label(workspace, **options) -> ComponentTable:
-    """Label the face-connected components of a workspace (stage 2); see :func:`label_workspace`.
-
-    ``workspace`` is a :class:`Workspace` or the path of a store.
-    """
-    if not isinstance(workspace, Workspace):
-        workspace = open_workspace(workspace)
-    return label_workspace(workspace, **options)

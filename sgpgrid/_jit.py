@@ -6,7 +6,7 @@ compiles at import, a kernel compiles on its first call.
 * ``serial`` kernels are cached on disk and release the GIL, so the chunk executor can run
   one per thread (a Zarr chunk is the unit of parallel work).
 * ``parallel`` kernels (``prange`` over a batch) are not cached: caching ``parallel=True``
-  functions has crashed elsewhere (SPEC section 8), and they are only used for in-memory
+  functions has crashed elsewhere (docs/design.md), and they are only used for in-memory
   batch calls such as ``Mechanism.ik``.
 
 The thread count for both is ``NUMBA_NUM_THREADS`` (Numba reads the environment variable;

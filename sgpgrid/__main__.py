@@ -1,0 +1,7 @@
+"""``python -m sgpgrid``: the command line."""
+
+import sys
+
+from sgpgrid.app.cli import main
+
+sys.exit(main())

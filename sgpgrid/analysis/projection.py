@@ -1,0 +1,117 @@
+"""Projection of a 6-D workspace onto position space (paper sections 3.4 and 5.1-5.2).
+
+A position cell counts for an aspect if any cell above it (any orientation) is in that
+aspect; "largest" counts only cells of the aspect's largest face-connected component (the
+paper's *filtered* workspace). See docs/model.md section 7.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import zarr
+
+from sgpgrid.analysis._kernels.projection import project_block
+from sgpgrid.workspace import Execution, Workspace
+from sgpgrid.workspace.evaluation import chunk_counts
+
+
+@dataclass(frozen=True)
+class PositionMasks:
+    """Position-space projections of a workspace: boolean (nx, ny, nz) arrays."""
+
+    positive: np.ndarray
+    negative: np.ndarray
+    largest_positive: np.ndarray
+    largest_negative: np.ndarray
+    cell_volume: float
+
+    def volume(self, name: str) -> float:
+        return float(np.count_nonzero(getattr(self, name))) * self.cell_volume
+
+    def cells(self, name: str) -> int:
+        return int(np.count_nonzero(getattr(self, name)))
+
+
+class _ProjectChunk:
+    """Project one chunk onto position space (picklable: runs on threads or Dask workers)."""
+
+    def __init__(self, workspace: Workspace, largest: tuple[int, int], occupied: np.ndarray):
+        self.workspace_store = workspace.store
+        self.largest = largest
+        self.occupied = occupied  # per chunk: whether it holds a cell of either aspect
+        self._arrays = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_arrays"] = None
+        return state
+
+    def _open(self):
+        if self._arrays is None:
+            state = zarr.open_array(self.workspace_store, path="state", mode="r")
+            labels = (
+                zarr.open_array(self.workspace_store, path="labels", mode="r")
+                if any(self.largest)
+                else None
+            )
+            self._arrays = state, labels
+        return self._arrays
+
+    def __call__(self, index):
+        if not self.occupied[index]:
+            return None  # no cell of either aspect: nothing to project
+        state, labels_array = self._open()
+        block = np.ascontiguousarray(state.blocks[index])
+        positions = block.shape[:3]
+        orientations = int(np.prod(block.shape[3:], dtype=np.int64))
+        labels = (
+            np.ascontiguousarray(labels_array.blocks[index]).reshape(-1)
+            if labels_array is not None
+            else np.zeros(1, np.int32)
+        )
+        out = np.zeros((4, int(np.prod(positions))), np.uint8)
+        project_block(
+            block.reshape(-1), labels, orientations, self.largest[0], self.largest[1], out
+        )
+        return out.reshape((4, *positions))
+
+
+def position_masks(
+    workspace: Workspace, *, workers=None, progress=True, client=None
+) -> PositionMasks:
+    """Project a workspace onto position space (both aspects; largest components if labelled).
+
+    Chunks with the same position range are OR-ed together, so memory is the position grid
+    (nx ny nz bytes, 4 times) plus a few chunks. Chunks the evaluation recorded as holding
+    no cell of either aspect are not read.
+
+    Parameters
+    ----------
+    workspace : Workspace
+        An evaluated workspace (labelled, for the largest components).
+    workers, progress, client
+        As for :class:`~sgpgrid.workspace.Execution`.
+
+    Returns
+    -------
+    PositionMasks
+    """
+    workspace.require_complete("evaluate", "run `sgpgrid evaluate` first")
+    labelled = workspace.stage_complete("label")
+    largest = (
+        (workspace.largest_component(1), workspace.largest_component(-1)) if labelled else (0, 0)
+    )
+    counts = chunk_counts(workspace)
+    occupied = (counts.figures("positive") + counts.figures("negative")) > 0
+    masks = np.zeros((4, *workspace.grid.shape[:3]), bool)
+    task = _ProjectChunk(workspace, largest, occupied)
+    execution = Execution(workers, progress, client)
+    for index, out in execution.map(task, workspace.all_chunks(), "project"):
+        if out is not None:
+            sl = workspace.chunk_slices(index)[:3]
+            masks[(slice(None), *sl)] |= out.astype(bool)
+    if not labelled:
+        masks[2:] = False
+    return PositionMasks(*masks, cell_volume=workspace.grid.cell_volume)

@@ -1,0 +1,126 @@
+"""``sgpgrid`` command line: a thin shell over :mod:`sgpgrid.app.runner` and the API.
+
+Exit status: 0 on success, 2 on bad input (config, store, pose), 130 when interrupted
+(finished chunks are kept; run the same command again to resume).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from sgpgrid.errors import SgpgridError
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sgpgrid", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=_version())
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def common(p):
+        p.add_argument(
+            "--workers",
+            type=_positive,
+            default=None,
+            help="threads (default: NUMBA_NUM_THREADS or the cores)",
+        )
+        p.add_argument("--quiet", action="store_true", help="no progress bars")
+        p.add_argument(
+            "--dask",
+            metavar="ADDRESS",
+            default=None,
+            help="run chunks on the Dask scheduler at ADDRESS ('local' starts one)",
+        )
+
+    p = sub.add_parser("run", help="run every stage of a config and write its results")
+    p.add_argument("config", type=Path)
+    common(p)
+    p = sub.add_parser("evaluate", help="stage 1: evaluate the cell states into the store")
+    p.add_argument("config", type=Path)
+    p.add_argument("--no-skip", action="store_true", help="do not skip chunks by leg bounds")
+    common(p)
+    p = sub.add_parser("label", help="stage 2: label the face-connected components")
+    p.add_argument("target", type=Path, help="a config file or a workspace store")
+    common(p)
+    p = sub.add_parser("info", help="describe a workspace store")
+    p.add_argument("store", type=Path)
+    return parser
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
+def _version() -> str:
+    from sgpgrid._version import __version__
+
+    return f"sgpgrid {__version__}"
+
+
+def _client(address):
+    if address is None:
+        return None
+    from distributed import Client
+
+    try:
+        return Client() if address == "local" else Client(address, timeout="10s")
+    except OSError as exc:
+        raise SgpgridError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return _dispatch(args)
+    except SgpgridError as exc:
+        print(f"sgpgrid: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(
+            "sgpgrid: interrupted; finished chunks are kept, run the same command to resume",
+            file=sys.stderr,
+        )
+        return 130
+
+
+def _dispatch(args) -> int:
+    from sgpgrid.app import runner
+    from sgpgrid.app.config import load_config
+    from sgpgrid.workspace import label_workspace, open_workspace
+
+    if args.command == "info":
+        workspace = open_workspace(args.store)
+        print(workspace)
+        print(json.dumps(workspace.stages, indent=2))
+        return 0
+    options = {"workers": args.workers, "progress": not args.quiet, "client": _client(args.dask)}
+    if args.command == "label" and args.target.is_dir():
+        workspace = open_workspace(args.target)
+        label_workspace(workspace, **options)
+        print(f"labelled {workspace.path}: {workspace.stages['label']}")
+        return 0
+    config = load_config(args.config if args.command != "label" else args.target)
+    if args.command == "evaluate":
+        workspace = runner.evaluate_config(config, skip=not args.no_skip, **options)
+        print(f"evaluated {workspace.path}: {workspace.stages['evaluate']}")
+    elif args.command == "label":
+        workspace = runner.label_config(config, **options)
+        print(f"labelled {workspace.path}: {workspace.stages['label']}")
+    else:
+        result = runner.run_config(config, **options)
+        print(f"results of {config.name!r} in {config.output}:")
+        for path in result.files:
+            print(f"  {path}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

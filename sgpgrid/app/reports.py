@@ -1,0 +1,124 @@
+"""The analysis stages of a run: volumes (paper Tables 1-3) and figures, from the store.
+
+Both only read the workspace, except that ``volume`` keeps its position projection in the
+store (``projection``, 4 x nx x ny x nz uint8) so that ``figures`` need not recompute it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from sgpgrid.analysis import PositionMasks, bounded_volume_of, grid_summary, position_masks
+from sgpgrid.workspace import Execution, Workspace
+
+_PROJECTION = "projection"
+
+
+def volume_report(workspace: Workspace, output: Path, execution: Execution) -> list:
+    """Write ``volume.json`` and ``volume.md`` for a labelled workspace; return the paths."""
+    workspace.require_complete("label", "run the `label` stage first")
+    positive, negative, masks = bounded_volume_of(
+        workspace, workers=execution.workers, progress=execution.progress, client=execution.client
+    )
+    _save_projection(workspace, masks)
+    grid = workspace.grid
+    report = {
+        "grid": grid.to_dict(),
+        "cell_volume": grid.cell_volume,
+        "positive": positive.__dict__,
+        "negative": negative.__dict__,
+        "summary": grid_summary(workspace),
+    }
+    output.mkdir(parents=True, exist_ok=True)
+    json_path = output / "volume.json"
+    json_path.write_text(json.dumps(report, indent=2) + "\n")
+    md_path = output / "volume.md"
+    md_path.write_text(_volume_markdown(report, fixed=grid.ndim == 3))
+    return [json_path, md_path]
+
+
+def _volume_markdown(report: dict, *, fixed: bool) -> str:
+    kind = "fixed orientation" if fixed else "bounded orientation (any orientation cell)"
+    lines = [
+        f"# Position workspace volume, {kind}",
+        "",
+        f"Grid {report['grid']['n']}, cell volume {report['cell_volume']:.6g} unit^3.",
+        "",
+        "| aspect | position cells | volume (unit^3) | largest component: cells | "
+        "volume (unit^3) | grid cells | components |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name in ("positive", "negative"):
+        a = report[name]
+        lines.append(
+            f"| {name} | {a['position_cells']} | {a['volume']:.6f} | "
+            f"{a['position_cells_largest']} | {a['volume_largest']:.6f} | "
+            f"{a['cells_6d']} | {a['components']} |"
+        )
+    s = report["summary"]
+    lines += [
+        "",
+        "## Cells by aspect (what the planner can use)",
+        "",
+        "| | cells | largest component | second largest | in fragments | share |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name in ("positive", "negative"):
+        a = s[name]
+        lines.append(
+            f"| {name} | {a['cells']} | {a['largest']} | {a['second_largest']} | "
+            f"{a['fragments']} | {100 * a['fragment_share']:.3f} % |"
+        )
+    lines += [
+        "",
+        f"Of {s['cells']} cells, {s['outside']} are outside the leg limits or "
+        f"singular; the planner works in the two largest components "
+        f"({s['planner_cells']} cells). Cells in fragments are reachable only from "
+        "their own fragment: a start or goal there cannot be connected to the main "
+        "component of its aspect.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _save_projection(workspace: Workspace, masks: PositionMasks) -> None:
+    stack = np.stack(
+        [masks.positive, masks.negative, masks.largest_positive, masks.largest_negative]
+    ).astype(np.uint8)
+    workspace.group.create_array(
+        _PROJECTION, shape=stack.shape, chunks=stack.shape, dtype="uint8", overwrite=True
+    )[...] = stack
+
+
+def load_projection(workspace: Workspace, execution: Execution) -> PositionMasks:
+    """The position projection saved by the volume stage, or computed now."""
+    if _PROJECTION in workspace.group:
+        stack = workspace.group[_PROJECTION][...].astype(bool)
+        return PositionMasks(*stack, cell_volume=workspace.grid.cell_volume)
+    return position_masks(
+        workspace, workers=execution.workers, progress=execution.progress, client=execution.client
+    )
+
+
+def figure_report(workspace: Workspace, output: Path, title: str, execution: Execution) -> list:
+    """Write the position-workspace figures (paper Figs. 5-6) as PNG; return the paths."""
+    from sgpgrid.analysis import figures
+
+    masks = load_projection(workspace, execution)
+    named = {"positive aspect": masks.positive, "negative aspect": masks.negative}
+    if workspace.stage_complete("label"):
+        named = {
+            "positive aspect, largest component": masks.largest_positive,
+            "negative aspect, largest component": masks.largest_negative,
+        }
+    named = {k: v for k, v in named.items() if v.any()}
+    if not named:
+        return []
+    grid = workspace.grid
+    return [
+        figures.position_workspace_figure(named, grid, output / "workspace.png", title=title),
+        figures.position_slices_figure(named, grid, output / "workspace_slices.png", title=title),
+    ]

@@ -1,0 +1,133 @@
+"""Run a configuration: its stages on the store, then its analyses and reports.
+
+The CLI is a thin shell over these functions; library users call the same ones.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sgpgrid.app.config import Config
+from sgpgrid.errors import StoreError
+from sgpgrid.workspace import Execution, Workspace, build_workspace, label_workspace
+
+
+@dataclass
+class RunResult:
+    """What a run produced: the store, a summary and the files written."""
+
+    workspace: Workspace
+    summary: dict = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+
+
+def config_record(config: Config) -> dict:
+    """The resolved config as recorded in the workspace's attributes."""
+    return {
+        "name": config.name,
+        "source": config.source,
+        "output": str(config.output),
+        "stages": list(config.stages),
+    }
+
+
+def workspace_of(config: Config) -> Workspace:
+    """The config's existing store; refuses a missing store or one of another config."""
+    if not config.store_path.exists():
+        raise StoreError(
+            f"{config.store_path}: no workspace store yet; run `sgpgrid evaluate "
+            f"{config.source}` first"
+        )
+    return Workspace.create(
+        config.store_path,
+        config.mechanism,
+        config.grid,
+        config.chunks,
+        config=config_record(config),
+    )
+
+
+def evaluate_config(
+    config: Config, *, workers=None, progress=True, client=None, skip=True
+) -> Workspace:
+    """Stage ``evaluate`` of a config (``sgpgrid evaluate``)."""
+    return build_workspace(
+        config.mechanism,
+        config.grid,
+        config.store_path,
+        stages=("evaluate",),
+        chunks=config.chunks,
+        execution=Execution(workers, progress, client),
+        config=config_record(config),
+        skip=skip,
+    )
+
+
+def label_config(config: Config, **options) -> Workspace:
+    """Stage ``label`` of a config (``sgpgrid label``); needs a complete evaluation."""
+    workspace = workspace_of(config)
+    label_workspace(workspace, **options)
+    return workspace
+
+
+def volume_config(config: Config, *, workers=None, progress=True, client=None) -> list:
+    """Stage ``volume``: volumes and cell counts by aspect, as JSON and markdown."""
+    from sgpgrid.app.reports import volume_report
+
+    execution = Execution(workers, progress, client)
+    return volume_report(workspace_of(config), config.output, execution)
+
+
+def figures_config(config: Config, *, workers=None, progress=True, client=None) -> list:
+    """Stage ``figures``: PNG figures of the position workspace (paper Figs. 5-6)."""
+    from sgpgrid.app.reports import figure_report
+
+    execution = Execution(workers, progress, client)
+    return figure_report(workspace_of(config), config.output, _title(config), execution)
+
+
+def _title(config: Config) -> str:
+    grid = config.grid
+    if grid.ndim == 3:
+        angles = ", ".join(f"{np.degrees(a):.0f}" for a in grid.orientation)
+        return f"{config.name}: n = {grid.n[0]}, fixed orientation ({angles}) degrees"
+    half = np.degrees(grid.upper[3])
+    return f"{config.name}: n = {grid.n[0]}, orientation within +-{half:.0f} degrees"
+
+
+STAGE_FUNCTIONS = {
+    "evaluate": evaluate_config,
+    "label": label_config,
+    "volume": volume_config,
+    "figures": figures_config,
+}
+
+
+def run_config(config: Config, *, workers=None, progress=True, client=None) -> RunResult:
+    """Run every stage of ``config`` in order; write ``summary.json`` into its output."""
+    timings = {}
+    files = []
+    for stage in config.stages:
+        start = time.perf_counter()
+        produced = STAGE_FUNCTIONS[stage](config, workers=workers, progress=progress, client=client)
+        if isinstance(produced, list):
+            files.extend(produced)
+        timings[stage] = round(time.perf_counter() - start, 3)
+    workspace = workspace_of(config)
+    result = RunResult(workspace, files=files)
+    result.summary = {
+        "name": config.name,
+        "store": str(config.store_path),
+        "grid": list(config.grid.shape),
+        "seconds": timings,
+        "stages": workspace.stages,
+    }
+    summary_path = config.output / "summary.json"
+    summary_path.write_text(json.dumps(result.summary, indent=2) + "\n")
+    result.files.append(summary_path)
+    return result

@@ -1,0 +1,79 @@
+"""The 3-3 (octahedral) closed form of det K (docs/model.md, section 5). Arrays and scalars only.
+
+For a mechanism whose six legs meet in pairs at three platform vertices and three base
+points, det K is a constant multiple of a 4 x 4 determinant of four planes: the platform's
+and the three leg-pair planes. The constant depends on the geometry only; it is calibrated
+once per mechanism (:mod:`sgpgrid.model.octahedral`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sgpgrid._jit import serial
+
+
+@serial
+def det4(m):
+    """Determinant of a 4 x 4 matrix by 2 x 2 minors (Laplace expansion on two rows)."""
+    s0 = m[0, 0] * m[1, 1] - m[1, 0] * m[0, 1]
+    s1 = m[0, 0] * m[1, 2] - m[1, 0] * m[0, 2]
+    s2 = m[0, 0] * m[1, 3] - m[1, 0] * m[0, 3]
+    s3 = m[0, 1] * m[1, 2] - m[1, 1] * m[0, 2]
+    s4 = m[0, 1] * m[1, 3] - m[1, 1] * m[0, 3]
+    s5 = m[0, 2] * m[1, 3] - m[1, 2] * m[0, 3]
+    c5 = m[2, 2] * m[3, 3] - m[3, 2] * m[2, 3]
+    c4 = m[2, 1] * m[3, 3] - m[3, 1] * m[2, 3]
+    c3 = m[2, 1] * m[3, 2] - m[3, 1] * m[2, 2]
+    c2 = m[2, 0] * m[3, 3] - m[3, 0] * m[2, 3]
+    c1 = m[2, 0] * m[3, 2] - m[3, 0] * m[2, 2]
+    c0 = m[2, 0] * m[3, 1] - m[3, 0] * m[2, 1]
+    return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
+
+
+@serial
+def _cross_into(ax, ay, az, bx, by, bz, out, row):
+    out[row, 0] = ay * bz - az * by
+    out[row, 1] = az * bx - ax * bz
+    out[row, 2] = ax * by - ay * bx
+
+
+@serial
+def det_k_octahedral(px, py, pz, rm, base, tri_vertex, tri_legs, m4):
+    """det K / scale of a 3-3 (octahedral) mechanism by the 4 x 4 closed form (model.md 5).
+
+    ``tri_vertex[j]`` is a leg whose platform anchor is vertex j; ``tri_legs[j]`` are the two
+    legs meeting at vertex j (their base anchors span the vertex's leg-pair plane).
+    """
+    v = np.empty((3, 3))
+    for j in range(3):
+        leg = tri_vertex[j]
+        v[j, 0] = px + rm[leg, 0]
+        v[j, 1] = py + rm[leg, 1]
+        v[j, 2] = pz + rm[leg, 2]
+    _cross_into(
+        v[1, 0] - v[0, 0],
+        v[1, 1] - v[0, 1],
+        v[1, 2] - v[0, 2],
+        v[2, 0] - v[0, 0],
+        v[2, 1] - v[0, 1],
+        v[2, 2] - v[0, 2],
+        m4,
+        0,
+    )
+    m4[0, 3] = -(m4[0, 0] * v[0, 0] + m4[0, 1] * v[0, 1] + m4[0, 2] * v[0, 2])
+    for j in range(3):
+        a = tri_legs[j, 0]
+        b = tri_legs[j, 1]
+        _cross_into(
+            base[a, 0] - v[j, 0],
+            base[a, 1] - v[j, 1],
+            base[a, 2] - v[j, 2],
+            base[b, 0] - v[j, 0],
+            base[b, 1] - v[j, 1],
+            base[b, 2] - v[j, 2],
+            m4,
+            j + 1,
+        )
+        m4[j + 1, 3] = -(m4[j + 1, 0] * v[j, 0] + m4[j + 1, 1] * v[j, 1] + m4[j + 1, 2] * v[j, 2])
+    return det4(m4)

@@ -1,0 +1,175 @@
+"""Stage 1: evaluate the cell state of every grid node into the store, chunk by chunk."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import zarr
+
+from sgpgrid.model import Mechanism
+from sgpgrid.workspace._kernels.evaluate import evaluate_block
+from sgpgrid.workspace.bounds import box_outside_leg_limits
+from sgpgrid.workspace.checkpoint import Checkpoint
+from sgpgrid.workspace.chunking import chunk_slices
+from sgpgrid.workspace.executor import Execution
+from sgpgrid.workspace.grid import Grid
+from sgpgrid.workspace.stage import run_pending
+from sgpgrid.workspace.store import Workspace
+
+STAGE = "evaluate"
+# The figures recorded per chunk: cells of each aspect, nodes whose legs were inside the
+# limits (det K evaluations), and whether interval bounds skipped the chunk (0/1).
+COUNT_FIELDS = ("positive", "negative", "evaluated", "skipped")
+_NO_OCTAHEDRAL = (np.zeros(3, np.int64), np.zeros((3, 2), np.int64), 0.0)
+
+
+def evaluate_box(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = True):
+    """States (int8) of the grid nodes in ``slices`` (default: the whole grid), in memory.
+
+    Parameters
+    ----------
+    mechanism, grid
+        What to evaluate.
+    slices : tuple of slice, optional
+        A box of node indices, one slice per grid axis (step 1).
+    skip : bool
+        Skip the box without running the kernel when interval bounds show that a leg is
+        outside its limits everywhere in it (the result is the same either way).
+
+    Returns
+    -------
+    states : ndarray of int8
+        Shape of the box.
+    evaluated : int
+        Nodes whose six legs were inside the limits (the kernel's real work).
+    skipped : bool
+        Whether the interval test skipped the box.
+    """
+    slices = slices or tuple(slice(0, n) for n in grid.shape)
+    nodes = [grid.nodes(a)[s] for a, s in enumerate(slices)]
+    if grid.ndim == 3:
+        nodes += [np.array([v]) for v in grid.orientation]
+    box_shape = tuple(len(v) for v in nodes[: grid.ndim])
+    out6 = np.zeros(tuple(len(v) for v in nodes), dtype=np.int8)
+    if skip:
+        lo = np.array([v[0] for v in nodes])
+        hi = np.array([v[-1] for v in nodes])
+        if box_outside_leg_limits(
+            lo, hi, mechanism.base, mechanism.platform, mechanism.leg_min, mechanism.leg_max
+        ):
+            return out6.reshape(box_shape), 0, True
+    octa = mechanism.octahedral
+    tri_vertex, tri_legs, scale = (
+        (octa.vertex_leg, octa.vertex_legs, octa.scale) if octa else _NO_OCTAHEDRAL
+    )
+    evaluated = evaluate_block(
+        tuple(nodes),
+        float(grid.spacing[2]),
+        mechanism.base,
+        mechanism.platform,
+        mechanism.leg_min,
+        mechanism.leg_max,
+        tri_vertex,
+        tri_legs,
+        scale,
+        out6,
+    )
+    return out6.reshape(box_shape), int(evaluated), False
+
+
+class EvaluateChunk:
+    """The per-chunk task of stage 1: picklable, so it runs on threads or Dask workers."""
+
+    def __init__(self, workspace: Workspace, skip: bool = True):
+        self.store = workspace.store
+        self.mechanism = workspace.mechanism
+        self.grid = workspace.grid
+        self.skip = skip
+        self._state = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_state"] = None
+        return state
+
+    def __call__(self, index):
+        if self._state is None:
+            self._state = zarr.open_array(self.store, path="state", mode="r+")
+        slices = chunk_slices(index, self._state.chunks, self.grid.shape)
+        block, evaluated, skipped = evaluate_box(self.mechanism, self.grid, slices, skip=self.skip)
+        positive = int(np.count_nonzero(block == 1))
+        negative = int(np.count_nonzero(block == -1))
+        if positive or negative:  # all-zero chunks are never written (fill value 0)
+            self._state.blocks[index] = block
+        return np.array([positive, negative, evaluated, int(skipped)], dtype=np.int64)
+
+
+def evaluate(
+    mechanism: Mechanism,
+    grid: Grid,
+    path,
+    *,
+    chunks=None,
+    skip: bool = True,
+    workers: int | None = None,
+    progress: bool = True,
+    client=None,
+    config: dict | None = None,
+) -> Workspace:
+    """Evaluate every node's state into a workspace store at ``path`` (stage 1).
+
+    Resumable: chunks finished by an earlier, interrupted run of the same definition are
+    kept; a store of another definition is refused.
+
+    Parameters
+    ----------
+    mechanism, grid
+        What to evaluate.
+    path : str or Path
+        The store directory (created if missing).
+    chunks : tuple of int, optional
+        Chunk shape; default :func:`sgpgrid.workspace.chunking.default_chunks`.
+    skip : bool
+        Skip chunks that interval bounds put wholly outside the leg limits.
+    workers : int, optional
+        Threads (default ``NUMBA_NUM_THREADS``).
+    progress : bool
+        Show a progress bar over chunks.
+    client : dask.distributed.Client, optional
+        Run the chunks on a Dask cluster instead of local threads.
+    config : dict, optional
+        The resolved run configuration, recorded in the store's attributes.
+
+    Returns
+    -------
+    Workspace
+        The store; ``.state`` is the int8 array.
+    """
+    workspace = Workspace.create(path, mechanism, grid, chunks, config=config)
+    if workspace.stage_complete(STAGE):
+        return workspace
+    workspace.grid_array("state", np.int8)
+    checkpoint = workspace.checkpoint(STAGE, COUNT_FIELDS)
+    start = time.perf_counter()
+    run_pending(
+        checkpoint, EvaluateChunk(workspace, skip=skip), Execution(workers, progress, client), STAGE
+    )
+    totals = checkpoint.totals()
+    workspace.set_stage(
+        STAGE,
+        complete=True,
+        positive=totals["positive"],
+        negative=totals["negative"],
+        nodes_in_leg_limits=totals["evaluated"],
+        chunks_skipped=totals["skipped"],
+        chunks=int(checkpoint.done.size),
+        seconds_last_run=round(time.perf_counter() - start, 3),
+    )
+    return workspace
+
+
+def chunk_counts(workspace: Workspace) -> Checkpoint:
+    """The evaluation's per-chunk figures (:data:`COUNT_FIELDS`) of a workspace."""
+    workspace.require_complete(STAGE, "run `sgpgrid evaluate` first")
+    return workspace.checkpoint(STAGE, COUNT_FIELDS)

@@ -1,0 +1,378 @@
+"""The passes of the out-of-core labeller; :mod:`sgpgrid.workspace.labelling` is the public layer.
+
+Work data while labelling, under the group holding ``state``::
+
+    _label_work/<flat>.npz     one record per nonempty chunk (C-order chunk number): its
+                               statistics rows (k_c rows, so k_c is implicit) and the nonzero
+                               cells of its boundary hyperplanes (face positions + signed
+                               local labels), written atomically through the Zarr store's
+                               key-value API, so any store (local, memory, remote) works
+    checkpoint/label_local     finished chunks of the local pass
+    checkpoint/label_relabel   finished chunks of the relabel pass
+
+Faces are stored sparse (only nonzero cells): a workspace grid is mostly outside the leg
+limits, so a face record is a small fraction of the face. Local labels are not stored at
+all: the relabel pass recomputes them (the local labelling is deterministic), which costs
+less than writing and re-reading an int32 copy of the grid. Chunks whose state is all zero
+produce no record and are never written. The merge and resolve steps keep nothing on disk:
+they are recomputed from the records on every run. Everything here is deleted at the end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import zarr
+
+from sgpgrid.errors import StoreError
+from sgpgrid.workspace import keyvalue
+from sgpgrid.workspace._kernels import unionfind as uf
+from sgpgrid.workspace.checkpoint import Checkpoint, checkpoint_key, remove_checkpoint
+from sgpgrid.workspace.chunking import all_chunks, flat_chunk
+from sgpgrid.workspace.chunking import chunk_grid as _chunk_grid
+from sgpgrid.workspace.codecs import label_codec
+from sgpgrid.workspace.executor import Execution
+from sgpgrid.workspace.stage import run_pending
+
+WORK = "_label_work"
+LOCAL_STAGE = "label_local"
+RELABEL_STAGE = "label_relabel"
+
+
+def chunk_grid(state: zarr.Array) -> tuple[int, ...]:
+    """Number of chunks along each axis of ``state``."""
+    return _chunk_grid(state.shape, state.chunks)
+
+
+class Records:
+    """Per-chunk records of the local pass, kept in the group's store (any Zarr store).
+
+    A record is one value: an int64 header ``[k, columns, n_1 .. n_4d]`` (the lengths of the
+    face arrays; for each axis: lo cells, lo signed, hi cells, hi signed), the int64
+    statistics rows, then the int32 face arrays. Readers fetch byte ranges: the merge needs
+    one face of a neighbour, not its whole record (near the workspace a third of a face is
+    nonzero, and whole records would hold gigabytes in flight on a 51^6 grid).
+    """
+
+    def __init__(self, group: zarr.Group, ndim: int):
+        self.store = group.store
+        self.ndim = ndim
+        self.prefix = f"{group.path}/{WORK}" if group.path else WORK
+        self.header_bytes = 8 * (2 + 4 * ndim)
+
+    def _key(self, flat: int) -> str:
+        return f"{self.prefix}/{flat}"
+
+    def put(self, flat: int, stats: np.ndarray, faces: list[np.ndarray]) -> None:
+        header = np.array([*stats.shape, *(f.size for f in faces)], np.int64)
+        data = b"".join(
+            [
+                header.tobytes(),
+                np.ascontiguousarray(stats, np.int64).tobytes(),
+                *(np.ascontiguousarray(f, np.int32).tobytes() for f in faces),
+            ]
+        )
+        keyvalue.set_bytes(self.store, self._key(flat), data)
+
+    def _ranges(self, requests: list[tuple[int, int, int]]) -> list[bytes | None]:
+        return [keyvalue.get_bytes(self.store, self._key(f), a, b) for f, a, b in requests]
+
+    def headers(self, flats: list[int]) -> list[np.ndarray | None]:
+        """Headers of several records (None where a chunk has no record: all zero)."""
+        raw = self._ranges([(f, 0, self.header_bytes) for f in flats])
+        return [None if r is None else np.frombuffer(r, np.int64) for r in raw]
+
+    def stats(self, flat: int, header: np.ndarray) -> np.ndarray:
+        k, columns = int(header[0]), int(header[1])
+        start = self.header_bytes
+        (raw,) = self._ranges([(flat, start, start + 8 * k * columns)])
+        return np.frombuffer(raw, np.int64).reshape(k, columns)
+
+    def faces(self, wanted: list[tuple[int, np.ndarray, int]]) -> list[np.ndarray]:
+        """``(flat, header, j)`` -> face array j of that record, fetched in one round trip."""
+        requests = []
+        for flat, header, j in wanted:
+            lengths = header[2:]
+            start = self.header_bytes + 8 * int(header[0] * header[1]) + 4 * int(lengths[:j].sum())
+            requests.append((flat, start, start + 4 * int(lengths[j])))
+        return [np.frombuffer(r, np.int32) for r in self._ranges(requests)]
+
+    def clear(self) -> None:
+        keyvalue.delete_prefix(self.store, self.prefix)
+
+    def keys(self) -> list[str]:
+        """Keys of the records present (empty once labelling has cleaned up)."""
+        return keyvalue.list_prefix(self.store, self.prefix)
+
+
+def _face_index(side: str, axis: int) -> int:
+    """Position of a face's cells array in a record (its signed labels follow it)."""
+    return 4 * axis + (0 if side == "lo" else 2)
+
+
+def remove_work(group: zarr.Group) -> None:
+    """Delete the work records and both passes' checkpoints, if present."""
+    Records(group, 0).clear()
+    for stage in (LOCAL_STAGE, RELABEL_STAGE):
+        remove_checkpoint(group, stage)
+
+
+def _label_block(block: np.ndarray, index) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Local labels of one chunk: (flat state, flat labels, shape, k)."""
+    block = np.ascontiguousarray(block, dtype=np.int8)
+    shape = np.asarray(block.shape, np.int64)
+    flat_state = block.reshape(-1)
+    flat_labels = np.zeros(flat_state.size, np.int32)
+    k = uf.label_chunk(flat_state, shape, flat_labels)
+    if k < 0:
+        raise StoreError(f"state chunk {index} holds values other than -1, 0 and +1")
+    return flat_state, flat_labels, shape, int(k)
+
+
+def _face(state, labels, axis: int, position: int) -> tuple[np.ndarray, np.ndarray]:
+    """The nonzero cells of one boundary hyperplane: face positions and signed labels.
+
+    Positions are flat C-order indices within the face, so two face-adjacent chunks (whose
+    faces have the same shape) list the same cell under the same number, in ascending order.
+    """
+    face_state = np.take(state, position, axis=axis).ravel()
+    cells = np.flatnonzero(face_state).astype(np.int32)  # a face has far fewer than 2^31 cells
+    face_labels = np.take(labels, position, axis=axis).ravel()
+    return cells, face_labels[cells] * face_state[cells].astype(np.int32)
+
+
+_NO_FACE = (np.zeros(0, np.int32), np.zeros(0, np.int32))
+
+
+class LocalTask:
+    """Label one chunk; record its statistics and the nonzero cells of its faces."""
+
+    def __init__(self, group: zarr.Group, state: zarr.Array):
+        self.records = Records(group, state.ndim)
+        self.state = state
+        self.grid = chunk_grid(state)
+        self.grid_strides = uf.c_strides(np.asarray(state.shape, np.int64))
+
+    def __call__(self, index: tuple[int, ...]) -> int:
+        block = self.state.blocks[index]
+        if not block.any():
+            return 0
+        flat_state, flat_labels, shape, k = _label_block(block, index)
+        origin = np.asarray(
+            [i * c for i, c in zip(index, self.state.chunks, strict=True)], np.int64
+        )
+        stats = uf.chunk_stats(flat_state, flat_labels, shape, k, origin, self.grid_strides)
+        block_state = flat_state.reshape(block.shape)
+        block_labels = flat_labels.reshape(block.shape)
+        faces = []
+        for a in range(len(shape)):
+            # The first chunk along an axis has no lower neighbour, the last no upper one.
+            lo = _face(block_state, block_labels, a, 0) if index[a] > 0 else _NO_FACE
+            last = index[a] == self.grid[a] - 1
+            hi = _NO_FACE if last else _face(block_state, block_labels, a, -1)
+            faces.extend([*lo, *hi])
+        self.records.put(flat_chunk(index, self.grid), stats, faces)
+        return k
+
+
+def local_pass(group: zarr.Group, state: zarr.Array, execution: Execution) -> None:
+    """Pass 1: label every chunk not yet finished (a fresh start clears stale records)."""
+    if checkpoint_key(group, LOCAL_STAGE) not in group:
+        Records(group, state.ndim).clear()
+    checkpoint = Checkpoint(group, LOCAL_STAGE, chunk_grid(state))
+    run_pending(checkpoint, LocalTask(group, state), execution, "label: local")
+
+
+class _StatsReader:
+    def __init__(self, group: zarr.Group, grid: tuple[int, ...], ndim: int):
+        self.records = Records(group, ndim)
+        self.grid = grid
+        self.empty = np.zeros((0, uf.STAT_LO + 2 * ndim), np.int64)
+
+    def __call__(self, index):
+        flat = flat_chunk(index, self.grid)
+        (header,) = self.records.headers([flat])
+        return self.empty if header is None else self.records.stats(flat, header)
+
+
+class _FaceReader:
+    """The touching faces of one chunk and its upper neighbours: (upper, own hi, its lo)."""
+
+    def __init__(self, group: zarr.Group, grid: tuple[int, ...], ndim: int):
+        self.records = Records(group, ndim)
+        self.grid = grid
+
+    def __call__(self, index):
+        axes = [a for a in range(len(self.grid)) if index[a] + 1 < self.grid[a]]
+        uppers = [index[:a] + (index[a] + 1,) + index[a + 1 :] for a in axes]
+        flats = [flat_chunk(i, self.grid) for i in [index, *uppers]]
+        own, *others = self.records.headers(flats)
+        if own is None:
+            return []
+        pairs, wanted = [], []
+        for a, upper, flat, header in zip(axes, uppers, flats[1:], others, strict=True):
+            if header is None:
+                continue
+            hi, lo = _face_index("hi", a), _face_index("lo", a)
+            wanted += [
+                (flats[0], own, hi),
+                (flats[0], own, hi + 1),
+                (flat, header, lo),
+                (flat, header, lo + 1),
+            ]
+            pairs.append(upper)
+        faces = self.records.faces(wanted)
+        return [(upper, *faces[4 * i : 4 * i + 4]) for i, upper in enumerate(pairs)]
+
+
+@dataclass
+class Resolved:
+    """Result of merge + resolve.
+
+    ``rows`` are the components' statistics rows sorted by final id; ``lookup`` maps a
+    provisional id (0-based) to its final id; ``offsets[c]`` / ``counts[c]`` locate chunk
+    ``c``'s labels among the provisional ids.
+    """
+
+    rows: np.ndarray
+    lookup: np.ndarray
+    offsets: np.ndarray
+    counts: np.ndarray
+    aspects: np.ndarray  # int8 aspect of every provisional id
+
+
+def merge_and_resolve(group: zarr.Group, state: zarr.Array, execution: Execution) -> Resolved:
+    """Passes 2 and 3: union across chunk faces, then number the components."""
+    grid = chunk_grid(state)
+    chunks = all_chunks(grid)
+    parts: list = [None] * len(chunks)
+    reader = _StatsReader(group, grid, state.ndim)
+    # the merge builds one table in this process: its reads run on local threads
+    local = Execution(execution.workers, execution.progress)
+    for index, stats in local.map(reader, chunks, "label: stats"):
+        parts[flat_chunk(index, grid)] = stats
+    counts = np.array([p.shape[0] for p in parts], np.int64)
+    offsets = np.zeros(len(parts), np.int64)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    stats = np.concatenate(parts, axis=0).astype(np.int64, copy=False)
+    del parts
+    total = int(counts.sum())
+
+    parent = np.arange(total, dtype=np.int64)
+    rank = np.zeros(total, np.uint8)
+    for index, pairs in local.map(_FaceReader(group, grid, state.ndim), chunks, "label: merge"):
+        lower = offsets[flat_chunk(index, grid)]
+        for upper, cells_a, signed_a, cells_b, signed_b in pairs:
+            uf.union_sparse_faces(
+                parent,
+                rank,
+                cells_a,
+                signed_a,
+                cells_b,
+                signed_b,
+                lower,
+                offsets[flat_chunk(upper, grid)],
+            )
+    del rank
+    aspects = stats[:, uf.STAT_ASPECT].astype(np.int8)
+    roots = uf.resolve_roots(parent)
+    del parent
+    uf.reduce_stats(roots, stats)
+
+    components = np.flatnonzero(roots == np.arange(total, dtype=np.int64))
+    rows = stats[components]
+    del stats
+    # Largest first; ties by the representative (first cell in C order), so ids depend
+    # on the grid only, not on its chunking or on the order chunks finished in.
+    order = np.lexsort((rows[:, uf.STAT_REP], -rows[:, uf.STAT_CELLS]))
+    rows = rows[order]
+    final = np.zeros(total, np.int64)
+    final[components[order]] = np.arange(1, rows.shape[0] + 1, dtype=np.int64)
+    lookup = final[roots]
+    return Resolved(rows=rows, lookup=lookup, offsets=offsets, counts=counts, aspects=aspects)
+
+
+def label_dtype(components: int) -> np.dtype:
+    """int32 if the ids fit, else int64."""
+    return np.dtype(np.int32 if components <= np.iinfo(np.int32).max else np.int64)
+
+
+class RelabelTask:
+    """Write one chunk of ``labels``: local labels (recomputed) through the final ids."""
+
+    def __init__(self, state, labels, resolved: Resolved, grid):
+        self.state = state
+        self.labels = labels
+        self.resolved = resolved
+        self.grid = grid
+
+    def __call__(self, index: tuple[int, ...]) -> None:
+        c = flat_chunk(index, self.grid)
+        if self.resolved.counts[c] == 0:
+            return  # all background (known from the local pass): the fill value says 0
+        block = self.state.blocks[index]
+        k = int(self.resolved.counts[c])
+        offset = int(self.resolved.offsets[c])
+        ids = self.resolved.lookup[offset : offset + k]
+        aspects = self.resolved.aspects[offset : offset + k]
+        positive, negative = np.count_nonzero(aspects == 1), np.count_nonzero(aspects == -1)
+        if positive <= 1 and negative <= 1:
+            # One local component per aspect at most: the sign alone gives the label, no
+            # union-find needed (the common case away from the workspace boundary).
+            ids_by_sign = {int(a): int(i) for a, i in zip(aspects, ids, strict=True)}
+            out = np.empty(block.size, self.labels.dtype)
+            uf.relabel_by_sign(
+                np.ascontiguousarray(block).reshape(-1),
+                ids_by_sign.get(-1, 0),
+                ids_by_sign.get(1, 0),
+                out,
+            )
+            self.labels.blocks[index] = out.reshape(block.shape)
+            return
+        flat_state, flat_labels, shape, found = _label_block(block, index)
+        if found != k:
+            raise StoreError(
+                f"state chunk {index} changed while labelling; rerun with overwrite=True"
+            )
+        lookup = np.zeros(k + 1, np.int64)
+        lookup[1:] = ids
+        # in place when the ids fit the local labels' int32: one grid-sized buffer less
+        out = (
+            flat_labels
+            if self.labels.dtype == np.int32
+            else np.empty_like(flat_labels, self.labels.dtype)
+        )
+        uf.relabel(flat_labels, lookup, out)
+        self.labels.blocks[index] = out.reshape(block.shape)
+
+
+def relabel_pass(
+    group: zarr.Group, state: zarr.Array, resolved: Resolved, execution: Execution
+) -> zarr.Array:
+    """Pass 4: write ``labels`` chunk by chunk (resuming a relabel pass under way)."""
+    dtype = label_dtype(resolved.rows.shape[0])
+    key = checkpoint_key(group, RELABEL_STAGE)
+    labels = group.get("labels")
+    resuming = (
+        key in group
+        and isinstance(labels, zarr.Array)
+        and labels.shape == state.shape
+        and labels.chunks == state.chunks
+        and labels.dtype == dtype
+    )
+    if not resuming:
+        remove_checkpoint(group, RELABEL_STAGE)
+        labels = group.create_array(
+            "labels",
+            shape=state.shape,
+            chunks=state.chunks,
+            dtype=dtype,
+            fill_value=0,
+            compressors=label_codec(),
+            overwrite=True,
+        )
+    task = RelabelTask(state, labels, resolved, chunk_grid(state))
+    checkpoint = Checkpoint(group, RELABEL_STAGE, chunk_grid(state))
+    run_pending(checkpoint, task, execution, "label: relabel")
+    return labels

@@ -1,0 +1,302 @@
+"""Face-connected components of a chunked int8 grid, computed out of core.
+
+The grid is a Zarr array ``state`` with values +1, -1 (the two aspects) and 0 (outside).
+A component is a maximal set of cells of the same nonzero value connected through faces
+(2 d neighbours, no wrap-around). The result is written next to ``state``:
+
+* ``labels``: same shape and chunks, 0 outside, component ids 1..N elsewhere (int32 when
+  N fits, else int64);
+* ``components/{id,aspect,cells,bbox_lo,bbox_hi,representative}``: the component table.
+
+Ids are numbered by decreasing cell count, ties broken by the representative (the
+component's first cell in C order), so id 1 is the largest component and the result
+depends on the grid only, not on its chunking or on the number of workers.
+
+The algorithm is dask-image's without re-labelling blocks per face pair: label every chunk
+alone with union-find, store its boundary hyperplanes, union provisional ids across chunk
+faces in one global table, then relabel every chunk through a lookup table. Memory is a
+few chunks plus one int64 per local component and its statistics row. The two chunk
+passes are resumable; see :mod:`sgpgrid.workspace.label_passes` for the work layout.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import zarr
+
+from sgpgrid.errors import GridError, StoreError
+from sgpgrid.workspace import label_passes as passes
+from sgpgrid.workspace._kernels import unionfind as uf
+from sgpgrid.workspace.codecs import label_codec
+from sgpgrid.workspace.executor import Execution
+from sgpgrid.workspace.stage import set_stage, stages_of
+
+STAGE = "label"
+TABLE = "components"
+_FIELDS = ("id", "aspect", "cells", "bbox_lo", "bbox_hi", "representative")
+_TABLE_CHUNK_ROWS = 1 << 18
+
+__all__ = ["ComponentTable", "label", "label_array", "label_store", "label_workspace"]
+
+
+@dataclass(frozen=True, eq=False)
+class ComponentTable:
+    """One row per component, sorted by id.
+
+    Attributes
+    ----------
+    id : int64 (N,)
+        Component ids, 1..N.
+    aspect : int8 (N,)
+        The component's state value, +1 or -1.
+    cells : int64 (N,)
+        Number of cells.
+    bbox_lo, bbox_hi : int64 (N, d)
+        Inclusive bounding box, in node indices.
+    representative : int64 (N, d)
+        One cell of the component (its first in C order).
+    """
+
+    id: np.ndarray
+    aspect: np.ndarray
+    cells: np.ndarray
+    bbox_lo: np.ndarray
+    bbox_hi: np.ndarray
+    representative: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.id.size)
+
+    @property
+    def ndim(self) -> int:
+        """Number of grid dimensions."""
+        return int(self.bbox_lo.shape[1])
+
+    def count(self, aspect: int | None = None) -> int:
+        """Number of components, of one aspect (+1 or -1) or of both (``None``)."""
+        if aspect is None:
+            return len(self)
+        return int(np.count_nonzero(self.aspect == _check_aspect(aspect)))
+
+    def ids_of(self, aspect: int) -> np.ndarray:
+        """Ids of the components of ``aspect`` (+1 or -1), ascending."""
+        return self.id[self.aspect == _check_aspect(aspect)]
+
+    def largest(self, aspect: int) -> int:
+        """Id of the largest component of ``aspect`` (smallest id on ties), 0 if none."""
+        mask = self.aspect == _check_aspect(aspect)
+        if not mask.any():
+            return 0
+        cells = np.where(mask, self.cells, -1)
+        return int(self.id[int(np.argmax(cells))])
+
+    @classmethod
+    def load(cls, group: zarr.Group) -> ComponentTable:
+        """Read the table written by :func:`label_store` from ``group``."""
+        if TABLE not in group:
+            raise StoreError(f"the store has no component table {TABLE!r}; run labelling")
+        table = group[TABLE]
+        try:
+            arrays = {name: np.asarray(table[name][...]) for name in _FIELDS}
+        except KeyError as error:
+            raise StoreError(f"the component table is incomplete: {error}") from error
+        return cls(**arrays)
+
+    @classmethod
+    def _from_rows(cls, rows: np.ndarray, shape: tuple[int, ...]) -> ComponentTable:
+        d = len(shape)
+        n = rows.shape[0]
+        lo = uf.STAT_LO
+        rep = np.unravel_index(rows[:, uf.STAT_REP], shape) if n else [np.zeros(0)] * d
+        return cls(
+            id=np.arange(1, n + 1, dtype=np.int64),
+            aspect=rows[:, uf.STAT_ASPECT].astype(np.int8),
+            cells=rows[:, uf.STAT_CELLS].astype(np.int64),
+            bbox_lo=np.ascontiguousarray(rows[:, lo : lo + d], dtype=np.int64),
+            bbox_hi=np.ascontiguousarray(rows[:, lo + d : lo + 2 * d], dtype=np.int64),
+            representative=np.stack(rep, axis=1).astype(np.int64).reshape(n, d),
+        )
+
+    def _save(self, group: zarr.Group) -> None:
+        for name in _FIELDS:
+            values = getattr(self, name)
+            rows = max(1, min(len(self), _TABLE_CHUNK_ROWS))
+            group.create_array(
+                f"{TABLE}/{name}",
+                shape=values.shape,
+                chunks=(rows,) + values.shape[1:],
+                dtype=values.dtype,
+                fill_value=0,
+                compressors=label_codec(),
+                overwrite=True,
+            )[...] = values
+
+
+def _check_aspect(aspect: int) -> int:
+    if aspect not in (1, -1):
+        raise ValueError(f"aspect must be +1 or -1, got {aspect!r}")
+    return int(aspect)
+
+
+def _open_state(group: zarr.Group, state_name: str) -> zarr.Array:
+    state = group.get(state_name)
+    if state is None:
+        raise StoreError(f"the store has no {state_name!r} array to label")
+    if not isinstance(state, zarr.Array):
+        raise StoreError(f"{state_name!r} in the store is a group, not an array")
+    if state.dtype != np.int8:
+        raise StoreError(f"{state_name!r} must be int8 (+1/-1/0), not {state.dtype}")
+    if not 1 <= state.ndim <= 6:
+        raise StoreError(f"{state_name!r} has {state.ndim} dimensions; 1 to 6 are supported")
+    return state
+
+
+def label_store(
+    group: zarr.Group,
+    *,
+    state_name: str = "state",
+    workers: int | None = None,
+    progress: bool = True,
+    overwrite: bool = False,
+    client=None,
+) -> ComponentTable:
+    """Label the face-connected components of ``group[state_name]`` in place.
+
+    Writes ``group["labels"]`` and the ``group["components/..."]`` table, and sets
+    ``group.attrs["stages"]["label"] = {"complete": True, "components": N}``. A run that
+    was killed resumes where it stopped, with an identical result. On a store whose
+    labelling is already complete this only reads the table back.
+
+    Parameters
+    ----------
+    group
+        The Zarr group holding the state array; results are written into it.
+    state_name
+        Name of the int8 state array (+1 / -1 / 0).
+    workers
+        Threads for the chunk passes; defaults to ``NUMBA_NUM_THREADS``.
+    progress
+        Show progress bars.
+    overwrite
+        Discard a finished or partial labelling and start again. Needed whenever the
+        state array was rewritten after a labelling run started.
+    client
+        A ``dask.distributed.Client`` to run the chunk passes on (the store must then be
+        reachable from its workers).
+
+    Returns
+    -------
+    ComponentTable
+        The components, sorted by id (id 1 is the largest).
+
+    Raises
+    ------
+    StoreError
+        If the group has no state array, it is not int8, or it holds values other than
+        -1, 0 and +1.
+    """
+    state = _open_state(group, state_name)
+    done = stages_of(group).get(STAGE, {})
+    if done.get("complete") and not overwrite and "labels" in group and TABLE in group:
+        # Leftovers of a run killed between recording completion and cleaning up.
+        passes.remove_work(group)
+        return ComponentTable.load(group)
+    if done:
+        set_stage(group, STAGE, None)
+    if overwrite or done.get("complete"):
+        passes.remove_work(group)
+
+    execution = Execution(workers, progress, client)
+    passes.local_pass(group, state, execution)
+    resolved = passes.merge_and_resolve(group, state, execution)
+    passes.relabel_pass(group, state, resolved, execution)
+    table = ComponentTable._from_rows(resolved.rows, tuple(state.shape))
+    del resolved
+    table._save(group)
+    set_stage(group, STAGE, {"complete": True, "components": len(table)})
+    passes.remove_work(group)
+    return table
+
+
+def label_workspace(workspace, **options) -> ComponentTable:
+    """Stage ``label`` of a :class:`~sgpgrid.workspace.store.Workspace`: :func:`label_store`.
+
+    Parameters
+    ----------
+    workspace
+        An open workspace whose ``evaluate`` stage is complete.
+    **options
+        ``workers``, ``progress``, ``overwrite``, ``client`` as for :func:`label_store`.
+
+    Returns
+    -------
+    ComponentTable
+        The components, sorted by id.
+    """
+    workspace.require_complete("evaluate", "run `sgpgrid evaluate` first")
+    return label_store(workspace.group, **options)
+
+
+def label_array(
+    state: np.ndarray, chunks: int | tuple[int, ...], *, workers: int | None = None
+) -> tuple[np.ndarray, ComponentTable]:
+    """Label an in-memory grid through an in-memory Zarr store.
+
+    Parameters
+    ----------
+    state
+        int8 array of +1 / -1 / 0 (other integer dtypes are converted when lossless).
+    chunks
+        Chunk shape (or one side for every axis) of the temporary store.
+    workers
+        Threads; defaults to ``NUMBA_NUM_THREADS``.
+
+    Returns
+    -------
+    labels : numpy.ndarray
+        Component ids (0 where ``state`` is 0), int32 or int64.
+    table : ComponentTable
+        The components, sorted by id.
+    """
+    state = np.asarray(state)
+    if state.dtype != np.int8:
+        if not np.issubdtype(state.dtype, np.integer) or (np.abs(state) > 1).any():
+            raise GridError(f"state must hold integers -1, 0, +1, got dtype {state.dtype}")
+        state = state.astype(np.int8)
+    if isinstance(chunks, int):
+        chunks = (chunks,) * state.ndim
+    group = zarr.open_group(zarr.storage.MemoryStore(), mode="w")
+    group.create_array(
+        "state",
+        shape=state.shape,
+        chunks=tuple(chunks),
+        dtype="int8",
+        fill_value=0,
+        compressors=label_codec(),
+    )[...] = state
+    table = label_store(group, workers=workers, progress=False)
+    return np.asarray(group["labels"][...]), table
+
+
+def label(workspace, **options) -> ComponentTable:
+    """Label the face-connected components of a workspace (stage ``label``).
+
+    Parameters
+    ----------
+    workspace : Workspace, str or Path
+        An evaluated workspace, or the location of its store.
+    **options
+        ``workers``, ``progress``, ``overwrite``, ``client`` as for :func:`label_store`.
+
+    Returns
+    -------
+    ComponentTable
+        The components, sorted by id (id 1 is the largest).
+    """
+    from sgpgrid.workspace.store import Workspace, open_workspace
+
+    if not isinstance(workspace, Workspace):
+        workspace = open_workspace(workspace)
+    return label_workspace(workspace, **options)
