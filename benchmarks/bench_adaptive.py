@@ -25,16 +25,16 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from sgpgrid import Grid, Mechanism, evaluate_box
-from sgpgrid.adaptive import adaptive_volume
+from sgpgrid import Grid, Mechanism, adaptive_volume, evaluate_box, paper
 
 RESULTS = Path(__file__).resolve().parent / "results"
 BASE_N = 51
 DEPTHS = range(9)
 STOP_AFTER = 60.0  # seconds: no deeper run once a depth took longer
-PAPER_801 = (2.712406, 19288219, 4479.34)  # Table 1: volume, cells, seconds (on a cluster)
-PAPER_CONVERGED = 2.712
-JIANG_GOSSELIN = 2.758013
+# Table 1, n = 801: volume, cells, seconds (on a cluster)
+PAPER_801 = (paper.TABLE1[801][0], paper.TABLE1[801][1], paper.TABLE1[801][4])
+PAPER_CONVERGED = paper.TABLE1_CONVERGED
+JIANG_GOSSELIN = paper.JIANG_GOSSELIN
 # same finest cells as base 51 (0.12 x 0.12 x 0.04 at level 0), on x, y in [-3.6, 3.6] and
 # z in [-1, 3]: the workspace (x -1.7..0.8, y -0.8..2.0, z 0.1..2.0) is nowhere near it
 LARGE_BOUNDS = ((-3.6, 3.6), (-3.6, 3.6), (-1.0, 3.0))

@@ -7,7 +7,6 @@ sgpgrid first runs a tiny warm-up so that Numba's compile (or cache load) is tim
 from __future__ import annotations
 
 import json
-import math
 import shutil
 import sys
 import tempfile
@@ -16,31 +15,24 @@ from pathlib import Path
 
 import numpy as np
 
-from sgpgrid import Grid, Mechanism, evaluate, label_array, open_workspace
-from sgpgrid.label import label_store
-from sgpgrid.volume import (
+from sgpgrid import Grid, Mechanism, evaluate, label_array, label_store, open_workspace, paper
+from sgpgrid.analysis import (
     bounded_volume_of,
     grid_summary,
     volume_bounded_orientation,
     volume_fixed_orientation,
 )
 
-HALF_PI = math.pi / 2
-SIXTH_PI = math.pi / 6
-
 
 def grid_of(kind: str, n: int) -> Grid:
-    """The paper's grids (SPEC section 3)."""
-    if kind == "eq17":
-        return Grid(
-            [-3, -3, 0, -HALF_PI, -HALF_PI, -HALF_PI], [3, 3, 2, HALF_PI, HALF_PI, HALF_PI], n
-        )
-    if kind == "table2":
-        return Grid(
-            [-3, -3, 0, -SIXTH_PI, -SIXTH_PI, -SIXTH_PI], [3, 3, 2, SIXTH_PI, SIXTH_PI, SIXTH_PI], n
-        )
+    """The paper's grids (docs/model.md section 6): Eq. 17 and Table 2 (Eq. 20) bounds."""
+    bounds = {"eq17": paper.PATH_BOUNDS, "table2": paper.TABLE2_BOUNDS}.get(kind)
+    if bounds is not None:
+        lower, upper = zip(*bounds, strict=True)
+        return Grid(lower, upper, n)
     if kind == "table1":
-        return Grid([-3, -3, 0], [3, 3, 2], n)
+        lower, upper = zip(*paper.POSITION_BOUNDS, strict=True)
+        return Grid(lower, upper, n)
     raise ValueError(f"unknown grid kind {kind!r}")
 
 

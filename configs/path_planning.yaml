@@ -11,3 +11,11 @@ grid:
   gamma: [-90, 90]
   n: 21
 output: results/path_planning
+stages: [evaluate, label, clearance, plan]
+# Paper section 5.3, Eq. 21: p1 -> p2 in the positive aspect (angles in degrees).
+plan:
+  start: [-0.3, 1.2, 1.4, -27, 9, -9]
+  goal: [-0.6, 0.6, 0.9, -9, -54, 0]
+  seed: 0
+  time_limit: 2.0
+  cost: true

@@ -1,4 +1,4 @@
-# Paper Table 1: position workspace at fixed orientation (0, 0, 0), 3-D grid (SPEC 3-4).
+# Paper Table 1: position workspace at fixed orientation (0, 0, 0), 3-D grid (docs/model.md 6-7).
 name: table1
 mechanism:
   preset: paper33

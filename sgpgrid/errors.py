@@ -21,3 +21,23 @@ class ConfigMismatchError(StoreError):
 
 class GridError(SgpgridError, ValueError):
     """A pose outside the grid, or an invalid grid."""
+
+
+class StageMissingError(StoreError):
+    """A store that lacks a stage another needs; the message names the command that adds it."""
+
+
+class PlanningError(SgpgridError):
+    """A planning query that cannot be answered as asked."""
+
+
+class InvalidPoseError(PlanningError, GridError):
+    """A start or goal outside the grid, outside the leg limits, or on a singularity."""
+
+
+class DisconnectedError(PlanningError):
+    """Start and goal in different aspects or components: no singularity-free path exists."""
+
+
+class NoPathFoundError(PlanningError):
+    """The budget ran out before start and goal were connected."""

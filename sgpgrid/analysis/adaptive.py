@@ -66,16 +66,14 @@ from __future__ import annotations
 
 import math
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
-from sgpgrid._jit import num_threads
 from sgpgrid.analysis._kernels import adaptive as _k
 from sgpgrid.model import Mechanism
 from sgpgrid.model._kernels.kinematics import anchor_offsets, rotated_anchors, rotation
-from sgpgrid.workspace import Grid
+from sgpgrid.workspace import Execution, Grid
 
 REGIONS = ("cells", "box")
 _BATCH = 1 << 16  # parents per batch: 512 Ki children, 25 MB of poses
@@ -196,10 +194,10 @@ def adaptive_volume(
     """
     started = time.perf_counter()
     args = _check(mechanism, orientation, bounds, aspect, base_n, depth, region, leg_bounds)
-    run = _Run(mechanism, *args)
-    levels, keys = run.base_level()
-    for level in range(1, run.depth + 1):
-        record, keys = run.refine(keys, level, levels[-1].lower)
+    refinement = _Refinement(mechanism, *args)
+    levels, keys = refinement.base_level()
+    for level in range(1, refinement.depth + 1):
+        record, keys = refinement.refine(keys, level, levels[-1].lower)
         levels.append(record)
     last = levels[-1]
     return AdaptiveVolume(
@@ -207,7 +205,7 @@ def adaptive_volume(
         lower=last.lower,
         upper=last.upper,
         error_bound=last.upper - last.lower,
-        depth=run.depth,
+        depth=refinement.depth,
         evaluations=sum(v.evaluations for v in levels),
         seconds=time.perf_counter() - started,
         levels=tuple(levels),
@@ -215,11 +213,12 @@ def adaptive_volume(
     )
 
 
-class _Run:
+class _Refinement:
     """Constants of one computation and its two steps: the base grid, and one refinement.
 
-    Batches of parents are independent, so they run on ``NUMBA_NUM_THREADS`` threads (the
-    kernels release the GIL); results are collected in batch order, which keeps keys sorted.
+    Batches of parents are independent, so they run on the shared chunk executor's threads
+    (the kernels release the GIL); results are collected in batch order, which keeps keys
+    sorted.
     """
 
     def __init__(self, mechanism, orientation, lower, upper, n, aspect, depth, region, legs):
@@ -235,7 +234,7 @@ class _Run:
         anchor_offsets(self.rm, mechanism.base, offsets)
         self.kinematics = (self.rm, offsets, mechanism.leg_min, mechanism.leg_max)
 
-    def _classify(self, cells, level, legs_test, region_lo, region_hi, states, legs):
+    def classify(self, cells, level, legs_test, region_lo, region_hi, states, legs):
         return _k.classify_cells(
             cells,
             level,
@@ -249,7 +248,7 @@ class _Run:
             legs,
         )
 
-    def _split(self, differs, legs, inside):
+    def split(self, differs, legs, inside):
         # split: in the region, not excluded by a leg, and a neighbour or a leg limit may differ
         unsure = (legs == _k.LEGS_UNSURE) if self.legs else False
         return inside & (legs != _k.LEGS_OUT) & (differs | unsure)
@@ -262,14 +261,14 @@ class _Run:
         states = np.empty(cells.shape[0], np.int8)
         legs = np.empty(cells.shape[0], np.int8)
         lo, hi = _region(self.region, n, 0)
-        evaluations = self._classify(cells, 0, self.legs, lo, hi, states, legs)
+        evaluations = self.classify(cells, 0, self.legs, lo, hi, states, legs)
         member = (states == self.aspect).reshape(n)
         padded = np.pad(member, 1)  # outside the grid: state 0
         differs = np.zeros_like(member)
         for a in range(3):
             for shift in (1, -1):
                 differs |= member != np.roll(padded, shift, axis=a)[(slice(1, -1),) * 3]
-        split = self._split(differs, legs.reshape(n), True)
+        split = self.split(differs, legs.reshape(n), True)
         # volumes in eighths of a cell: "box" clips base cells on a bound to half per axis
         eighths = np.full(n, 8, dtype=np.int64)
         if self.region == "box":
@@ -295,81 +294,129 @@ class _Run:
         ``lower`` is the level above's: the cells not split so far. Returns this level's
         record and, unless it is the last, the keys of its boundary cells.
         """
-        parent, ny, nz = level - 1, self.n[1], self.n[2]
-        region_lo, region_hi = _region(self.region, self.n, level)
-        states = np.empty((keys.size, 8), np.int8)
-        legs = np.empty((keys.size, 8), np.int8)
-        last = level == self.depth
-
-        def children(start):
-            batch = keys[start : start + _BATCH]
-            cells = np.empty((batch.size * 8, 3), np.int64)
-            _k.children(batch, parent, ny, nz, cells)
-            rows = slice(start, start + batch.size)
-            return self._classify(
-                cells,
-                level,
-                self.legs,
-                region_lo,
-                region_hi,
-                states[rows].reshape(-1),
-                legs[rows].reshape(-1),
-            )
-
-        def boundary(start):
-            batch = keys[start : start + _BATCH]
-            mine = states[start : start + batch.size]
-            member = mine == self.aspect
-            # membership across the parent's faces: reused where that parent is refined too,
-            # else -1, and the neighbour's centre is listed in `missing` to be evaluated
-            outward = np.empty((batch.size * 8, 3), np.int8)
-            missing = np.empty((batch.size * 24, 3), np.int64)
-            k = _k.outward_neighbours(
-                batch,
-                start,
-                keys,
-                states,
-                self.aspect,
-                parent,
-                ny,
-                nz,
-                region_lo,
-                region_hi,
-                outward,
-                missing,
-            )
-            if k:
-                found, unused = np.empty(k, np.int8), np.empty(k, np.int8)
-                self._classify(missing[:k], level, False, region_lo, region_hi, found, unused)
-                outward[outward == -1] = found == self.aspect
-            differs = np.zeros_like(member)
-            for a in range(3):
-                differs |= member != member[:, _OCTANTS ^ (1 << a)]  # the sibling
-                differs |= member != outward[:, a].reshape(-1, 8).astype(np.bool_)
-            split = self._split(differs, legs[start : start + batch.size], mine != _k.OUT_OF_REGION)
-            counts = np.array([(member & ~split).sum(), split.sum(), (member & split).sum(), k])
-            return counts, (None if last else (8 * batch[:, None] + _OCTANTS)[split])
-
-        starts = range(0, keys.size, _BATCH)
-        with ThreadPoolExecutor(num_threads()) as pool:
-            evaluations = sum(pool.map(children, starts))
-            results = list(pool.map(boundary, starts))
-        count_in, count_split, count_split_in, neighbours = (
-            sum(r[0] for r in results) if results else np.zeros(4, np.int64)
-        )
+        batches = [(start,) for start in range(0, keys.size, _BATCH)]
+        children = _Children(self, keys, level)
+        evaluations = sum(result for _, result in _in_batch_order(children, batches))
+        boundary = _Boundary(self, keys, level, children.states, children.legs)
+        results = [result for _, result in _in_batch_order(boundary, batches)]
         unit = self.cell_volume / 8.0**level
-        low = lower + int(count_in) * unit
+        low = lower + sum(r.inside for r in results) * unit
+        split = sum(r.split for r in results)
         record = Level(
             level,
-            int((states != _k.OUT_OF_REGION).sum()),
-            int(count_split),
-            int(evaluations + neighbours),
+            int((children.states != _k.OUT_OF_REGION).sum()),
+            int(split),
+            int(evaluations + sum(r.neighbours_evaluated for r in results)),
             low,
-            low + int(count_split) * unit,
-            low + int(count_split_in) * unit,
+            low + int(split) * unit,
+            low + sum(r.split_inside for r in results) * unit,
         )
-        pieces = [r[1] for r in results if r[1] is not None]
-        return record, (np.concatenate(pieces) if pieces else np.empty(0, np.int64))
+        if level == self.depth or not results:
+            return record, np.empty(0, np.int64)
+        return record, np.concatenate([r.keys for r in results])
+
+
+def _in_batch_order(task, batches):
+    """Run ``task`` on every batch on the shared executor; results in batch order.
+
+    Batch order keeps the keys of the next level sorted, as the neighbour search needs.
+    """
+    results = dict(Execution(progress=False).map(task, batches, "adaptive"))
+    return [(batch, results[batch]) for batch in batches]
+
+
+class _Children:
+    """Classify the 8 children of each parent of one batch into shared state/leg arrays."""
+
+    def __init__(self, refinement: _Refinement, keys, level):
+        self.refinement, self.keys, self.level = refinement, keys, level
+        self.states = np.empty((keys.size, 8), np.int8)
+        self.legs = np.empty((keys.size, 8), np.int8)
+        self.region = _region(refinement.region, refinement.n, level)
+
+    def __call__(self, batch_index) -> int:
+        (start,) = batch_index
+        r = self.refinement
+        batch = self.keys[start : start + _BATCH]
+        cells = np.empty((batch.size * 8, 3), np.int64)
+        _k.children(batch, self.level - 1, r.n[1], r.n[2], cells)
+        rows = slice(start, start + batch.size)
+        return r.classify(
+            cells,
+            self.level,
+            r.legs,
+            *self.region,
+            self.states[rows].reshape(-1),
+            self.legs[rows].reshape(-1),
+        )
+
+
+@dataclass(frozen=True)
+class _BatchBoundary:
+    """One batch's boundary cells: counts and, below the last level, their keys."""
+
+    inside: int  # children in the aspect and not split
+    split: int  # children split (boundary)
+    split_inside: int  # boundary children in the aspect (the point estimate counts them)
+    neighbours_evaluated: int  # neighbour centres evaluated across parent faces
+    keys: np.ndarray
+
+
+class _Boundary:
+    """Mark the boundary children of one batch (their membership differs from a neighbour)."""
+
+    def __init__(self, refinement: _Refinement, keys, level, states, legs):
+        self.refinement, self.keys, self.level = refinement, keys, level
+        self.states, self.legs = states, legs
+        self.region = _region(refinement.region, refinement.n, level)
+
+    def __call__(self, batch_index) -> _BatchBoundary:
+        (start,) = batch_index
+        r = self.refinement
+        batch = self.keys[start : start + _BATCH]
+        mine = self.states[start : start + batch.size]
+        member = mine == r.aspect
+        outward, evaluated = self._outward(batch, start)
+        differs = np.zeros_like(member)
+        for a in range(3):
+            differs |= member != member[:, _OCTANTS ^ (1 << a)]  # the sibling
+            differs |= member != outward[:, a].reshape(-1, 8).astype(np.bool_)
+        split = r.split(differs, self.legs[start : start + batch.size], mine != _k.OUT_OF_REGION)
+        return _BatchBoundary(
+            inside=int((member & ~split).sum()),
+            split=int(split.sum()),
+            split_inside=int((member & split).sum()),
+            neighbours_evaluated=evaluated,
+            keys=(8 * batch[:, None] + _OCTANTS)[split],
+        )
+
+    def _outward(self, batch, start):
+        """Membership across each child's parent faces, evaluating the centres not known.
+
+        Reused where the adjacent parent is refined too; otherwise the neighbour's centre is
+        evaluated directly (see the module notes).
+        """
+        r = self.refinement
+        outward = np.empty((batch.size * 8, 3), np.int8)
+        missing = np.empty((batch.size * 24, 3), np.int64)
+        k = _k.outward_neighbours(
+            batch,
+            start,
+            self.keys,
+            self.states,
+            r.aspect,
+            self.level - 1,
+            r.n[1],
+            r.n[2],
+            *self.region,
+            outward,
+            missing,
+        )
+        if k:
+            found, unused = np.empty(k, np.int8), np.empty(k, np.int8)
+            r.classify(missing[:k], self.level, False, *self.region, found, unused)
+            outward[outward == -1] = found == r.aspect
+        return outward, int(k)
 
 
 def _region(region, n, level):

@@ -11,15 +11,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from scipy import ndimage
 
+from sgpgrid._png import DPI, save_png
 from sgpgrid.workspace import Grid
 
-DPI = 150
 MAX_POINTS = 40_000
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 _FACES = ndimage.generate_binary_structure(3, 1)
@@ -83,16 +82,6 @@ def _occupied_bounds(union: np.ndarray, grid: Grid) -> list[tuple[float, float]]
         nodes, half = grid.nodes(axis), grid.spacing[axis] / 2
         bounds.append((nodes[hit[0]] - half, nodes[hit[-1]] + half))
     return bounds
-
-
-def _save(fig: Figure, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        FigureCanvasAgg(fig).print_png(path)  # print_png uses fig.dpi: exactly figsize * DPI
-    finally:
-        fig.clear()
-    return path
 
 
 def _volume_text(mask: np.ndarray, grid: Grid) -> str:
@@ -201,7 +190,7 @@ def position_workspace_figure(
     if scatter is not None:
         fig.colorbar(scatter, ax=fig.axes, shrink=0.6, pad=0.02, label="z (unit)")
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _combination_table(labels: list[str]) -> tuple[np.ndarray, list[str]]:
@@ -309,7 +298,7 @@ def position_slices_figure(
     ]
     fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 4))
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def volume_convergence_figure(rows, path, *, title: str) -> Path:
@@ -366,4 +355,4 @@ def volume_convergence_figure(rows, path, *, title: str) -> Path:
     ax.grid(True, alpha=0.3)
     ax.legend()
     ax.set_title(title)
-    return _save(fig, path)
+    return save_png(fig, path)

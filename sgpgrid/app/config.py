@@ -20,11 +20,37 @@ from sgpgrid.model import Mechanism
 from sgpgrid.workspace import AXES, Grid
 
 PRESETS = {"paper33": Mechanism.paper}
-STAGES = ("evaluate", "label", "volume", "figures")
+STAGES = ("evaluate", "label", "clearance", "volume", "figures", "plan")
+DEFAULT_STAGES = ("evaluate", "label", "volume", "figures")  # `stages` omitted
 MAX_NODES = 100_000  # per axis; far beyond any grid that fits a disk, and safe from overflow
-_TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages"}
+_TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages", "plan"}
+_PLAN_KEYS = {"start", "goal", "seed", "time_limit", "cost", "clearance_weight"}
 _MECH_KEYS = {"preset", "base", "platform", "leg_limits", "name"}
 _GRID_KEYS = set(AXES) | {"n", "orientation"}
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """The ``plan:`` section: a query and its budget (angles in radians here).
+
+    Attributes
+    ----------
+    start, goal : tuple of 6 float or None
+        Poses (x, y, z, alpha, beta, gamma); None when the command line gives them.
+    seed : int
+    time_limit : float
+        Seconds of improvement after the first path (0 = the first path).
+    cost : bool
+        Penalise low clearance (the paper's costing) or plan by length alone.
+    clearance_weight : float
+    """
+
+    start: tuple[float, ...] | None = None
+    goal: tuple[float, ...] | None = None
+    seed: int = 0
+    time_limit: float = 1.0
+    cost: bool = True
+    clearance_weight: float = 2.0
 
 
 @dataclass(frozen=True)
@@ -52,8 +78,9 @@ class Config:
     grid: Grid
     chunks: tuple[int, ...] | None = None
     output: Path = Path("results")
-    stages: tuple[str, ...] = STAGES
+    stages: tuple[str, ...] = DEFAULT_STAGES
     source: str = "<api>"
+    plan: PlanConfig | None = None
 
     @property
     def store_path(self) -> Path:
@@ -98,7 +125,9 @@ def config_from_dict(data: Any, *, source: str = "<api>") -> Config:
     if not isinstance(output, str) or not output:
         raise err("output", "must be a directory path (a string)")
     output_path = Path(output)  # relative paths are relative to where the user runs
-    stages = data.get("stages", list(STAGES))
+    plan = _plan(data["plan"], err) if "plan" in data else None
+    default = list(DEFAULT_STAGES) + (["plan"] if plan else [])
+    stages = data.get("stages", default)
     if not isinstance(stages, list) or not all(isinstance(s, str) for s in stages):
         raise err("stages", f"must be a list of stage names from {list(STAGES)}")
     for s in stages:
@@ -106,7 +135,40 @@ def config_from_dict(data: Any, *, source: str = "<api>") -> Config:
             raise err("stages", f"unknown stage {s!r}; choose from {list(STAGES)}")
     if len(set(stages)) != len(stages) or stages != sorted(stages, key=STAGES.index):
         raise err("stages", f"each stage at most once, in the order {list(STAGES)}")
-    return Config(name, mechanism, grid, chunks, output_path, tuple(stages), source)
+    if "plan" in stages and (plan is None or plan.start is None or plan.goal is None):
+        raise err("plan", "the plan stage needs a plan: section with start and goal")
+    if "plan" in stages and grid.ndim != 6:
+        raise err("plan", "planning needs a 6-axis grid (give alpha, beta and gamma)")
+    return Config(name, mechanism, grid, chunks, output_path, tuple(stages), source, plan)
+
+
+def pose_from_degrees(value, key: str, source: str = "<api>") -> tuple[float, ...]:
+    """A pose given as YAML or on the command line (angles in degrees), in radians."""
+    x = _vector(value, 6, key, _Errors(source))
+    return tuple(x[:3]) + tuple(math.radians(a) for a in x[3:])
+
+
+def _plan(data, err: _Errors) -> PlanConfig:
+    if not isinstance(data, dict):
+        raise err("plan", "must be a mapping with start and goal (angles in degrees)")
+    err.unknown_keys("plan", data, _PLAN_KEYS)
+    poses = {}
+    for key in ("start", "goal"):
+        if key in data:
+            poses[key] = pose_from_degrees(data[key], f"plan.{key}", err.source)
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise err("plan.seed", f"must be a non-negative integer, got {seed!r}")
+    time_limit = _number(data.get("time_limit", 1.0), "plan.time_limit", err)
+    if time_limit < 0:
+        raise err("plan.time_limit", f"must be >= 0 seconds, got {time_limit}")
+    cost = data.get("cost", True)
+    if not isinstance(cost, bool):
+        raise err("plan.cost", f"must be true or false, got {cost!r}")
+    weight = _number(data.get("clearance_weight", 2.0), "plan.clearance_weight", err)
+    if weight < 0:
+        raise err("plan.clearance_weight", f"must be >= 0, got {weight}")
+    return PlanConfig(poses.get("start"), poses.get("goal"), seed, time_limit, cost, weight)
 
 
 class _Errors:

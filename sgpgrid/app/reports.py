@@ -122,3 +122,37 @@ def figure_report(workspace: Workspace, output: Path, title: str, execution: Exe
         figures.position_workspace_figure(named, grid, output / "workspace.png", title=title),
         figures.position_slices_figure(named, grid, output / "workspace_slices.png", title=title),
     ]
+
+
+def plan_report(workspace: Workspace, output: Path, settings, start, goal, *, title: str) -> list:
+    """Plan ``start -> goal`` with ``settings``; write plan.csv, plan.json and the figures.
+
+    Besides the plan itself (paper Fig. 7: task space, joint space, det B), the same query
+    planned by length alone is drawn beside it (paper Fig. 9) when the plan is costed.
+    """
+    from sgpgrid.planning import figures, plan
+
+    options = {"seed": settings.seed, "time_limit": settings.time_limit}
+    result = plan(
+        workspace,
+        start,
+        goal,
+        cost=settings.cost,
+        clearance_weight=settings.clearance_weight,
+        **options,
+    )
+    output.mkdir(parents=True, exist_ok=True)
+    files = [result.to_csv(output / "plan.csv"), result.to_json(output / "plan.json")]
+    label = f"{title}: first path {result.first_path_seconds:.3g} s, {result.seconds:.3g} s in all"
+    files.append(figures.trajectory_figure(result, output / "plan.png", title=label))
+    if settings.cost:
+        uncosted = plan(workspace, start, goal, cost=False, **options)
+        files.append(
+            figures.costing_figure(
+                result,
+                uncosted,
+                output / "plan_costing.png",
+                title=f"{title}: det B, costed against uncosted (paper Fig. 9)",
+            )
+        )
+    return files

@@ -12,9 +12,15 @@ from pathlib import Path
 
 import numpy as np
 
-from sgpgrid.app.config import Config
-from sgpgrid.errors import StoreError
-from sgpgrid.workspace import Execution, Workspace, build_workspace, label_workspace
+from sgpgrid.app.config import Config, PlanConfig
+from sgpgrid.errors import ConfigError, StoreError
+from sgpgrid.workspace import (
+    Execution,
+    Workspace,
+    build_workspace,
+    clearance,
+    label_workspace,
+)
 
 
 @dataclass
@@ -75,6 +81,43 @@ def label_config(config: Config, **options) -> Workspace:
     return workspace
 
 
+def clearance_config(config: Config, *, workers=None, progress=True, client=None) -> Workspace:
+    """Stage ``clearance`` of a config (``sgpgrid clearance``); needs a complete evaluation."""
+    workspace = workspace_of(config)
+    clearance(workspace, workers=workers, progress=progress, client=client)
+    return workspace
+
+
+def prepare_for_planning(config: Config, *, workers=None, progress=True, client=None) -> Workspace:
+    """Run whichever of evaluate, label and clearance the config's store still lacks."""
+    execution = Execution(workers, progress, client)
+    workspace = build_workspace(
+        config.mechanism,
+        config.grid,
+        config.store_path,
+        chunks=config.chunks,
+        execution=execution,
+        config=config_record(config),
+    )
+    clearance(workspace, workers=workers, progress=progress, client=client)
+    return workspace
+
+
+def plan_config(
+    config: Config, *, workers=None, progress=True, client=None, start=None, goal=None
+) -> list:
+    """Stage ``plan``: the config's query (or ``start``/``goal``), its files and figures."""
+    from sgpgrid.app.reports import plan_report
+
+    settings = config.plan or PlanConfig()
+    start = start if start is not None else settings.start
+    goal = goal if goal is not None else settings.goal
+    if start is None or goal is None:
+        raise ConfigError(f"{config.source}: plan: give a start and a goal (or --start, --goal)")
+    workspace = prepare_for_planning(config, workers=workers, progress=progress, client=client)
+    return plan_report(workspace, config.output, settings, start, goal, title=config.name)
+
+
 def volume_config(config: Config, *, workers=None, progress=True, client=None) -> list:
     """Stage ``volume``: volumes and cell counts by aspect, as JSON and markdown."""
     from sgpgrid.app.reports import volume_report
@@ -103,6 +146,8 @@ def _title(config: Config) -> str:
 STAGE_FUNCTIONS = {
     "evaluate": evaluate_config,
     "label": label_config,
+    "clearance": clearance_config,
+    "plan": plan_config,
     "volume": volume_config,
     "figures": figures_config,
 }

@@ -5,6 +5,7 @@ work; every stage resumes from its checkpoint.
 """
 
 from sgpgrid.workspace.chunking import default_chunks
+from sgpgrid.workspace.clearance_stage import clearance
 from sgpgrid.workspace.evaluation import evaluate, evaluate_box
 from sgpgrid.workspace.executor import Execution, map_chunks
 from sgpgrid.workspace.grid import AXES, Grid
@@ -25,6 +26,7 @@ __all__ = [
     "Grid",
     "Workspace",
     "build_workspace",
+    "clearance",
     "default_chunks",
     "evaluate",
     "evaluate_box",

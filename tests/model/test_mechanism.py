@@ -1,4 +1,4 @@
-"""Mechanism model (docs/model.md 1-4): IK, det B, det K, aspects, against the paper and references."""
+"""Mechanism model (docs/model.md 1-4): IK, det B, det K, aspects, against references."""
 
 import numpy as np
 import pytest

@@ -9,9 +9,9 @@ import zarr
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from sgpgrid.errors import GridError, StoreError
 from sgpgrid.workspace import label_passes as passes
 from sgpgrid.workspace._kernels import unionfind as uf
-from sgpgrid.errors import GridError, StoreError
 from sgpgrid.workspace.labelling import ComponentTable, label_array, label_store, label_workspace
 
 MAX_CHUNKS = 48  # keeps each hypothesis example to a fraction of a second

@@ -1,0 +1,132 @@
+"""A* over the face-adjacency graph of a component's cells. Arrays and scalars only.
+
+Cells are positions in the component's sorted flat indices; the neighbours of a cell are its
+2 d face neighbours that are in the component (found by binary search). Steps cost 1 and the
+heuristic is ``weight`` times the L1 distance in cells: with ``weight = 1`` it is admissible
+and the path is a shortest lattice path; a larger weight expands far fewer cells and finds a
+path at most ``weight`` times longer (the caller shortcuts it anyway). Steps listed in
+``blocked`` (keys ``low * n + high`` of two positions, sorted) are never taken. Written once
+for any number of dimensions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sgpgrid._jit import serial
+from sgpgrid.planning._kernels.cellset import find_cell
+
+MAX_HEAP = 8_000_000  # open-list entries (128 MB): bounds memory on large components
+
+
+@serial
+def _coords(flat, shape, out):
+    for i in range(shape.shape[0] - 1, -1, -1):
+        out[i] = flat % shape[i]
+        flat //= shape[i]
+
+
+@serial
+def _l1(flat, goal_coords, shape, scratch):
+    _coords(flat, shape, scratch)
+    total = 0
+    for i in range(shape.shape[0]):
+        total += abs(scratch[i] - goal_coords[i])
+    return total
+
+
+@serial
+def _push(heap_key, heap_item, size, key, item):
+    i = size
+    heap_key[i], heap_item[i] = key, item
+    while i > 0:
+        parent = (i - 1) >> 1
+        if heap_key[parent] <= heap_key[i]:
+            break
+        heap_key[i], heap_key[parent] = heap_key[parent], heap_key[i]
+        heap_item[i], heap_item[parent] = heap_item[parent], heap_item[i]
+        i = parent
+    return size + 1
+
+
+@serial
+def _pop(heap_key, heap_item, size):
+    item = heap_item[0]
+    size -= 1
+    heap_key[0], heap_item[0] = heap_key[size], heap_item[size]
+    i = 0
+    while True:
+        left, best = 2 * i + 1, i
+        if left < size and heap_key[left] < heap_key[best]:
+            best = left
+        if left + 1 < size and heap_key[left + 1] < heap_key[best]:
+            best = left + 1
+        if best == i:
+            return item, size
+        heap_key[i], heap_key[best] = heap_key[best], heap_key[i]
+        heap_item[i], heap_item[best] = heap_item[best], heap_item[i]
+        i = best
+
+
+@serial
+def _is_blocked(blocked, a, b, n):
+    key = min(a, b) * n + max(a, b)
+    i = np.searchsorted(blocked, key)
+    return i < blocked.shape[0] and blocked[i] == key
+
+
+@serial
+def lattice_path(cells, shape, start, goal, weight, blocked, out):
+    """Shortest face-connected path of cell positions ``start -> goal``; its length, or -1 if
+    none (-2 if the open list outgrew :data:`MAX_HEAP` entries).
+
+    ``cells`` are the component's sorted flat indices, ``start``/``goal`` positions in it;
+    ``out`` (length ``cells.size``) receives the positions from start to goal.
+    """
+    n = cells.shape[0]
+    d = shape.shape[0]
+    strides = np.ones(d, np.int64)
+    for i in range(d - 2, -1, -1):
+        strides[i] = strides[i + 1] * shape[i + 1]
+    g = np.full(n, -1, np.int64)
+    parent = np.full(n, -1, np.int64)
+    capacity = min(2 * d * n + 1, MAX_HEAP)
+    heap_key = np.empty(capacity, np.int64)
+    heap_item = np.empty(capacity, np.int64)
+    goal_coords = np.empty(d, np.int64)
+    here = np.empty(d, np.int64)
+    scratch = np.empty(d, np.int64)
+    _coords(cells[goal], shape, goal_coords)
+    g[start] = 0
+    size = _push(
+        heap_key, heap_item, 0, weight * _l1(cells[start], goal_coords, shape, scratch), start
+    )
+    while size > 0:
+        pos, size = _pop(heap_key, heap_item, size)
+        if pos == goal:
+            break
+        flat = cells[pos]
+        _coords(flat, shape, here)
+        for axis in range(d):
+            for step in (-1, 1):
+                k = here[axis] + step
+                if k < 0 or k >= shape[axis]:
+                    continue
+                other = find_cell(cells, flat + step * strides[axis])
+                if other < 0 or (g[other] >= 0 and g[other] <= g[pos] + 1):
+                    continue
+                if blocked.shape[0] and _is_blocked(blocked, pos, other, n):
+                    continue
+                g[other], parent[other] = g[pos] + 1, pos
+                if size == capacity:
+                    return -2  # the open list outgrew its bound: give up (the caller samples)
+                key = g[other] + weight * _l1(cells[other], goal_coords, shape, scratch)
+                size = _push(heap_key, heap_item, size, key, other)
+    if g[goal] < 0:
+        return -1
+    length = g[goal] + 1
+    pos = goal
+    for i in range(length - 1, -1, -1):
+        out[i] = pos
+        pos = parent[pos]
+    return length

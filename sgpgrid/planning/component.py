@@ -1,0 +1,129 @@
+"""The cells of one component and their clearance, in a compact structure read from the store.
+
+A component of a 41^6 grid holds about 0.5 % of its 4.75 G cells, so the planner keeps only
+those: their flat C-order indices, sorted (membership by binary search), and their clearance
+beside them. They are gathered chunk by chunk, reading only the chunks that the component's
+bounding box touches, so the dense grid is never in memory: 12 bytes per component cell.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import zarr
+
+from sgpgrid.errors import StageMissingError
+from sgpgrid.workspace import Execution, Workspace
+from sgpgrid.workspace.chunking import chunk_slices
+
+
+@dataclass(frozen=True, eq=False)
+class ComponentCells:
+    """The cells of one component, sorted, with their clearance.
+
+    Attributes
+    ----------
+    id : int
+        The component id (1 is the largest of the workspace).
+    aspect : int
+        +1 or -1: the sign of det K throughout the component.
+    cells : int64 (N,)
+        Flat C-order indices of the component's cells, ascending.
+    clearance : float64 (N,)
+        Each cell's distance, in cell widths, to the nearest cell outside the component.
+    shape : int64 (d,)
+        The grid's shape.
+    lower, spacing : float64 (d,)
+        The grid's first node and cell width per axis: index coordinates are
+        ``(pose - lower) / spacing``.
+    """
+
+    id: int
+    aspect: int
+    cells: np.ndarray
+    clearance: np.ndarray
+    shape: np.ndarray
+    lower: np.ndarray
+    spacing: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.cells.size)
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.cells.nbytes + self.clearance.nbytes)
+
+
+def load_component(workspace: Workspace, component: int, execution: Execution | None = None):
+    """Read component ``component``'s cells and clearance from a labelled workspace.
+
+    Raises
+    ------
+    StageMissingError
+        If the workspace lacks the ``label`` or ``clearance`` stage (the message names the
+        command that adds it).
+    """
+    require_planning_stages(workspace)
+    table = workspace.components
+    if not 1 <= component <= len(table):
+        raise ValueError(f"component {component} does not exist (ids 1 to {len(table)})")
+    row = component - 1
+    lo, hi = table.bbox_lo[row], table.bbox_hi[row]
+    chunks = [c for c in workspace.all_chunks() if _touches(workspace, c, lo, hi)]
+    task = _GatherChunk(workspace, component)
+    execution = execution or Execution(progress=False)
+    parts = dict(execution.map(task, chunks, f"component {component}"))
+    cells = np.concatenate([parts[c][0] for c in chunks]) if chunks else np.zeros(0, np.int64)
+    values = np.concatenate([parts[c][1] for c in chunks]) if chunks else np.zeros(0)
+    order = np.argsort(cells, kind="stable")
+    grid = workspace.grid
+    return ComponentCells(
+        id=int(component),
+        aspect=int(table.aspect[row]),
+        cells=np.ascontiguousarray(cells[order]),
+        clearance=np.ascontiguousarray(values[order], dtype=np.float64),
+        shape=np.asarray(grid.shape, np.int64),
+        lower=np.asarray(grid.lower, np.float64),
+        spacing=np.asarray(grid.spacing, np.float64),
+    )
+
+
+def require_planning_stages(workspace: Workspace) -> None:
+    """Raise :class:`StageMissingError` unless ``label`` and ``clearance`` are complete."""
+    for stage in ("evaluate", "label", "clearance"):
+        if not workspace.stage_complete(stage):
+            raise StageMissingError(
+                f"{workspace.location}: the store has no complete {stage!r} stage, which "
+                f"planning needs; run `sgpgrid {stage} {workspace.location}`"
+                + (" first" if stage != "clearance" else "")
+            )
+
+
+def _touches(workspace: Workspace, chunk, lo, hi) -> bool:
+    slices = workspace.chunk_slices(chunk)
+    return all(s.start <= h and s.stop > l for s, l, h in zip(slices, lo, hi, strict=True))
+
+
+class _GatherChunk:
+    """The component's cells (global flat indices) and clearance in one chunk (picklable)."""
+
+    def __init__(self, workspace: Workspace, component: int):
+        self.store = workspace.store
+        self.component = component
+        self.shape = workspace.grid.shape
+        self.chunks = workspace.chunks
+
+    def __call__(self, index):
+        labels = zarr.open_array(self.store, path="labels", mode="r").blocks[index]
+        local = np.flatnonzero(labels.reshape(-1) == self.component)
+        if local.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.float32)
+        clearance = zarr.open_array(self.store, path="clearance", mode="r").blocks[index]
+        slices = chunk_slices(index, self.chunks, self.shape)
+        coords = np.unravel_index(local, labels.shape)
+        origin = [s.start for s in slices]
+        flat = np.ravel_multi_index(
+            tuple(c + o for c, o in zip(coords, origin, strict=True)), self.shape
+        ).astype(np.int64)
+        return flat, clearance.reshape(-1)[local]

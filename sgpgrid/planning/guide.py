@@ -1,0 +1,74 @@
+"""A first path from the component's cell graph: A* over face neighbours, then shortcuts.
+
+Uniformly sampled roadmaps find narrow passages slowly (a pair of the 21^6 grid needed 155 k
+samples), but a component is face-connected by construction, so a lattice path between the
+start's and the goal's cells always exists. It is found by a jitted A*; then, from each
+waypoint, the farthest cell of the lattice path that a valid straight motion reaches becomes
+the next waypoint (exponential then binary search, every motion checked by the space's
+motion validator). The waypoints are cells of the component: the roadmap takes them as nodes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sgpgrid.planning._kernels.cellset import find_cell
+from sgpgrid.planning._kernels.lattice import lattice_path
+
+HEURISTIC_WEIGHT = 3  # weighted A*: far fewer cells expanded; the shortcuts straighten it
+ATTEMPTS = 16  # lattice searches, each blocking the step that failed the last one
+
+
+def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
+    """Waypoints start, cell centres ..., goal joined by valid motions, and the positions of
+    the interior waypoints' cells in the component; None if no such path was found."""
+    c = space.component
+    ends = []
+    for pose in (start, goal):
+        flat = np.ravel_multi_index(
+            tuple(np.floor(space.to_index(pose) + 0.5).astype(np.int64)), tuple(c.shape)
+        )
+        ends.append(find_cell(c.cells, np.int64(flat)))
+    if min(ends) < 0:
+        return None
+    out = np.empty(c.cells.size, np.int64)
+    n = np.int64(c.cells.size)
+    blocked: list[int] = []
+    for _ in range(ATTEMPTS):
+        keys = np.array(sorted(blocked), np.int64)
+        length = lattice_path(c.cells, c.shape, ends[0], ends[1], HEURISTIC_WEIGHT, keys, out)
+        if length < 0:
+            return None
+        chain = np.vstack([start[None], space.cell_poses(out[:length]), goal[None]])
+        picked, failed = _shortcut(space, chain)
+        if picked is not None:
+            return chain[picked], out[np.array(picked[1:-1], np.int64) - 1]
+        if failed == 0 or failed == length:
+            return None  # the step out of the start's or into the goal's cell fails
+        a, b = out[failed - 1], out[failed]  # chain index k is lattice position k - 1
+        blocked.append(int(min(a, b) * n + max(a, b)))
+    return None
+
+
+def _shortcut(space, chain: np.ndarray):
+    """Indices of greedy farthest-reachable shortcuts along ``chain``, and None; or None and
+    the index ``i`` of the first step ``i -> i + 1`` that fails the motion check."""
+    waypoints = [0]
+    i, last = 0, chain.shape[0] - 1
+    while i < last:
+        if not _reaches(space, chain, i, i + 1):
+            return None, i  # even this step fails the continuous check
+        step = 1
+        while i + 2 * step <= last and _reaches(space, chain, i, i + 2 * step):
+            step *= 2
+        good, bad = i + step, min(i + 2 * step, last + 1)
+        while bad - good > 1:  # largest reachable index in [good, bad)
+            mid = (good + bad) // 2
+            good, bad = (mid, bad) if _reaches(space, chain, i, mid) else (good, mid)
+        waypoints.append(good)
+        i = good
+    return waypoints, None
+
+
+def _reaches(space, chain, i: int, j: int) -> bool:
+    return space.motion_valid(chain[i], chain[j])

@@ -1,0 +1,237 @@
+"""``plan``: an anytime, singularity-free path between two poses of one component.
+
+The query (paper section 4, Algorithm 1): check the direct motion start -> goal; otherwise
+grow a PRM* roadmap in the start's component in batches (doubling), joining start and goal to
+their nearest nodes, and take the cheapest path by Dijkstra. The first path is returned at
+once with ``time_limit=0``; otherwise sampling continues until the budget and the best path
+is kept. The path is then smoothed and densely re-checked (:mod:`sgpgrid.planning.smoothing`).
+
+Roadmaps are kept per component (and seed and cost settings) in this process, so the next
+query in the same component starts from the roadmap the last one left.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import OrderedDict
+
+import numpy as np
+
+from sgpgrid.errors import NoPathFoundError
+from sgpgrid.planning.checks import checked_pose, component_of, same_component
+from sgpgrid.planning.component import require_planning_stages
+from sgpgrid.planning.guide import guide_waypoints
+from sgpgrid.planning.result import Plan
+from sgpgrid.planning.roadmap import Roadmap
+from sgpgrid.planning.smoothing import smooth
+from sgpgrid.planning.validity import DEFAULT_CLEARANCE_WEIGHT, Validity
+from sgpgrid.workspace import Execution, Workspace
+
+FIRST_BATCH = 32
+MAX_BATCH = 4096
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 4
+
+
+def plan(
+    workspace: Workspace,
+    start,
+    goal,
+    *,
+    seed: int = 0,
+    time_limit: float = 1.0,
+    iterations: int | None = None,
+    cost: bool = True,
+    clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+    timeout: float = 60.0,
+    reuse: bool = True,
+    workers: int | None = None,
+) -> Plan:
+    """Plan a smooth singularity-free path from ``start`` to ``goal``.
+
+    Parameters
+    ----------
+    workspace : Workspace
+        A workspace with complete ``evaluate``, ``label`` and ``clearance`` stages.
+    start, goal : array_like, 6 values
+        Poses (x, y, z, alpha, beta, gamma; radians) inside the grid, anywhere in their cells.
+    seed : int
+        Seed of the roadmap sampler: the same seed gives the same path.
+    time_limit : float
+        Seconds to improve the path after the first one is found; 0 returns the first path.
+    iterations : int, optional
+        Stop after this many samples (with or without ``time_limit``).
+    cost : bool
+        Penalise low clearance (True) or minimise length alone (False; paths then hug
+        singularities, paper Fig. 9).
+    clearance_weight : float
+        ``w`` of the edge cost ``integral (1 + w / clearance) ds`` when ``cost`` is True.
+    timeout : float
+        Seconds after which the search for a first path gives up.
+    reuse : bool
+        Start from the roadmap an earlier query in this component left (same seed and cost).
+    workers : int, optional
+        Threads for reading the component from the store.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    InvalidPoseError
+        Start or goal outside the grid, outside the leg limits, or singular.
+    DisconnectedError
+        Start and goal in different aspects or different components.
+    StageMissingError
+        The store lacks a stage planning needs (the message names the command).
+    NoPathFoundError
+        No path was found within ``timeout`` or ``iterations``.
+    """
+    require_planning_stages(workspace)
+    start = checked_pose(workspace, start, "start")
+    goal = checked_pose(workspace, goal, "goal")
+    component = component_of(workspace, start, "start")
+    same_component(workspace, component, component_of(workspace, goal, "goal"))
+    weight = float(clearance_weight) if cost else 0.0
+    validity, roadmap = _roadmap(workspace, component, seed, weight, reuse, workers)
+    search = _Search(validity, roadmap, start, goal, time_limit, iterations, timeout)
+    waypoints = search.run()
+    path, smoothed = smooth(waypoints, validity)
+    return _result(validity, search, waypoints, path, smoothed)
+
+
+def _roadmap(workspace, component, seed, weight, reuse, workers):
+    key = (workspace.location, workspace.hash, component, int(seed), weight)
+    if reuse and key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]
+    validity = Validity(
+        workspace, component, clearance_weight=weight, execution=Execution(workers, False)
+    )
+    entry = (validity, Roadmap(validity, seed=seed))
+    _CACHE[key] = entry
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return entry
+
+
+def clear_roadmaps() -> None:
+    """Forget every roadmap kept for later queries."""
+    _CACHE.clear()
+
+
+class _Search:
+    """The anytime loop of one query: grow, connect, shortest path, keep the best."""
+
+    def __init__(self, validity, roadmap, start, goal, time_limit, iterations, timeout):
+        self.validity, self.roadmap = validity, roadmap
+        self.start, self.goal = start, goal
+        self.time_limit, self.iterations, self.timeout = float(time_limit), iterations, timeout
+        self.history: list[tuple[float, int, float]] = []
+        self.best_cost, self.best_nodes = math.inf, None
+        self.first_seconds = self.first_iteration = self.best_iteration = None
+        self.samples_before = roadmap.samples
+
+    @property
+    def samples(self) -> int:
+        return self.roadmap.samples - self.samples_before
+
+    def run(self) -> np.ndarray:
+        """Search until the budget; return the best waypoints (start, nodes, goal)."""
+        self.started = time.perf_counter()
+        direct = self.validity.cost(self.start, self.goal)  # paper Algorithm 1: Path(N0, N1)
+        self._offer(direct, [0, 1] if np.isfinite(direct) else None, n=0)
+        start_edges, goal_edges = {}, {}
+        guided = False
+        batch = 0 if len(self.roadmap) else FIRST_BATCH
+        while not self._done() and not self._exhausted():
+            if batch:
+                self.roadmap.grow(batch)
+                batch = min(2 * batch, MAX_BATCH)
+            self.roadmap.query_edges(self.start, start_edges)
+            self.roadmap.query_edges(self.goal, goal_edges)
+            cost, nodes = self.roadmap.shortest(start_edges, goal_edges, direct)
+            self._offer(cost, nodes, n=len(self.roadmap))
+            if self.best_nodes is None and not guided:
+                guided = True  # the first batch did not connect: a narrow passage, likely
+                self._guide()
+            batch = batch or FIRST_BATCH
+        self.seconds = time.perf_counter() - self.started
+        if self.best_nodes is None:
+            raise NoPathFoundError(
+                f"no path found after {self.samples} samples in {self.seconds:.3g} s "
+                f"(timeout {self.timeout} s, iterations {self.iterations}); the component has "
+                f"{len(self.validity.component)} cells: raise the budget or refine the grid"
+            )
+        return self.best_nodes
+
+    def _guide(self) -> None:
+        """Offer the lattice-guided path (:mod:`sgpgrid.planning.guide`); keep its nodes."""
+        found = guide_waypoints(self.validity, self.start, self.goal)
+        if found is None:
+            return
+        waypoints, positions = found
+        m = waypoints.shape[0]
+        cost = float(
+            np.sum(self.validity.check_edges(waypoints, np.arange(m - 1), np.arange(1, m)))
+        )
+        if np.isfinite(cost):
+            self._offer_poses(cost, waypoints)
+        self.roadmap.add_cells(positions)
+
+    def _offer(self, cost, nodes, n: int) -> None:
+        """Keep ``nodes`` (vertex ids; ``n`` and ``n + 1`` are start and goal) if cheaper."""
+        if nodes is None or cost >= self.best_cost * (1 - 1e-12):
+            return
+        elapsed = time.perf_counter() - self.started
+        # as poses now: the vertex ids of start and goal move when the roadmap grows
+        ends = {n: self.start, n + 1: self.goal}
+        poses = np.array([ends[j] if j in ends else self.roadmap.nodes[j] for j in nodes])
+        self._record(cost, poses, elapsed)
+
+    def _offer_poses(self, cost, poses) -> None:
+        if cost < self.best_cost * (1 - 1e-12):
+            self._record(cost, poses, time.perf_counter() - self.started)
+
+    def _record(self, cost, poses, elapsed) -> None:
+        if self.best_nodes is None:
+            self.first_seconds, self.first_iteration = elapsed, self.samples
+        self.best_cost, self.best_nodes, self.best_iteration = cost, poses, self.samples
+        self.history.append((elapsed, self.samples, cost))
+
+    def _done(self) -> bool:
+        elapsed = time.perf_counter() - self.started
+        if self.iterations is not None and self.samples >= self.iterations:
+            return True
+        if self.best_nodes is None:
+            return elapsed >= self.timeout
+        return elapsed >= self.time_limit
+
+    def _exhausted(self) -> bool:
+        # every cell has been drawn many times over: the roadmap holds the whole component
+        return self.roadmap.samples >= 50 * len(self.validity.component) + MAX_BATCH
+
+
+def _result(validity, search, waypoints, path, smoothed) -> Plan:
+    mech = validity.mechanism
+    length = float(np.sum(np.linalg.norm(np.diff(validity.to_index(path), axis=0), axis=1)))
+    return Plan(
+        path=path,
+        legs=mech.ik(path),
+        det_b=mech.det_b(path),
+        clearance=validity.clearance(path),
+        waypoints=waypoints,
+        length=length,
+        cost=float(search.best_cost),
+        first_path_seconds=float(search.first_seconds),
+        seconds=float(search.seconds),
+        iterations=int(search.samples),
+        first_path_iteration=int(search.first_iteration),
+        best_iteration=int(search.best_iteration),
+        smoothed=bool(smoothed),
+        component=int(validity.component.id),
+        aspect=int(validity.aspect),
+        history=list(search.history),
+    )

@@ -1,0 +1,96 @@
+"""Path smoothing and dense validation (paper section 4.2).
+
+A roadmap path is a chain of straight, valid motions through its waypoints. It is first
+interpolated linearly with ``s`` steps per cell width (paper Eq. 13, ``s = 10``), then a
+cubic spline (scipy's ``CubicSpline``, one per coordinate, over the dense path's step index
+as the arbitrary time of the paper's figures) is laid through the two end points and ``vias``
+evenly spaced via points (9 in the paper). The spline is sampled so that no coordinate moves
+more than ``1 / samples_per_cell`` of a cell width between samples, and every sample must be
+valid (its cell in the component, legs inside their limits, det K of the component's sign).
+A spline that fails is retried with twice the via points; if none passes, the
+piecewise-linear path (whose points are the samples the motion check validated, at least
+``s`` per cell width) is returned instead, marked as not smoothed. An invalid path is never
+returned.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from sgpgrid.errors import NoPathFoundError
+
+STEPS_PER_CELL = 10  # paper section 4.2.1
+VIA_POINTS = 9  # paper section 4.2.2
+ATTEMPTS = 4  # 9, 18, 36, 72 via points, then the linear path
+
+
+def linear_path(waypoints: np.ndarray, spacing: np.ndarray, steps_per_cell: float) -> np.ndarray:
+    """Waypoints joined by straight lines of ``steps_per_cell`` steps per cell width."""
+    pieces = [waypoints[:1]]
+    for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
+        cells = float(np.max(np.abs(b - a) / spacing))
+        steps = max(1, math.ceil(steps_per_cell * cells))
+        t = np.arange(1, steps + 1)[:, None] / steps
+        pieces.append(a + t * (b - a))
+    return np.vstack(pieces)
+
+
+def dense_samples(curve, count: int, spacing: np.ndarray, per_cell: float) -> np.ndarray:
+    """Sample ``curve(t)``, t in [0, count - 1], until steps are within 1/per_cell cell."""
+    samples = max(2, count)
+    while True:
+        t = np.linspace(0.0, count - 1, samples)
+        points = curve(t)
+        step = np.max(np.abs(np.diff(points, axis=0)) / spacing) if samples > 1 else 0.0
+        if step <= 1.0 / per_cell or samples > 64 * count:
+            return points
+        samples = 2 * samples
+
+
+def smooth(waypoints, validity, *, vias: int = VIA_POINTS, steps_per_cell: float = STEPS_PER_CELL):
+    """Smooth a valid waypoint path; return ``(path, smoothed)``.
+
+    Parameters
+    ----------
+    waypoints : (k, 6) ndarray
+        Start, roadmap nodes, goal: consecutive pairs are valid motions.
+    validity
+        A :class:`~sgpgrid.planning.validity.Validity` (its ``is_valid_batch``, the grid's
+        ``spacing`` and ``samples_per_cell`` are used).
+    vias : int
+        Via points of the first spline (more on retries).
+    steps_per_cell : float
+        Linear interpolation steps per cell width.
+
+    Returns
+    -------
+    path : (m, 6) ndarray
+        Dense, validated poses from start to goal (both exact).
+    smoothed : bool
+        False if no spline passed and ``path`` is the piecewise-linear path.
+    """
+    spacing = validity.component.spacing
+    per_cell = validity.samples_per_cell
+    dense = linear_path(np.asarray(waypoints, np.float64), spacing, steps_per_cell)
+    count = dense.shape[0]
+    for attempt in range(ATTEMPTS):
+        via = vias * 2**attempt
+        if via + 2 >= count:
+            break  # the spline would pass through every linear point: nothing left to smooth
+        knots = np.unique(np.round(np.linspace(0, count - 1, via + 2)).astype(np.int64))
+        spline = CubicSpline(knots, dense[knots], axis=0, bc_type="not-a-knot")
+        path = dense_samples(spline, count, spacing, per_cell)
+        path[0], path[-1] = dense[0], dense[-1]
+        if np.all(validity.is_valid_batch(path)):
+            return path, True
+    # The linear path's points are the very samples the motion check validated (the same
+    # ceil(s L) + 1 points per segment), so it passes; checked again all the same.
+    if not np.all(validity.is_valid_batch(dense)):
+        raise NoPathFoundError(
+            "the piecewise-linear path failed its dense re-check; this is a bug in the "
+            "motion validator, please report it with the query"
+        )
+    return dense, False
