@@ -44,6 +44,31 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("label", help="stage 2: label the face-connected components")
     p.add_argument("target", type=Path, help="a config file or a workspace store")
     common(p)
+    p = sub.add_parser(
+        "clearance", help="stage 3: every cell's distance to its component's boundary"
+    )
+    p.add_argument("target", type=Path, help="a config file or a workspace store")
+    common(p)
+    p = sub.add_parser(
+        "plan",
+        help="plan a singularity-free path (runs the stages the store lacks)",
+        description="Plan a smooth singularity-free path between two poses of one component "
+        "and write plan.csv, plan.json and figures (paper Figs. 7 and 9) into the config's "
+        "output directory. Evaluation, labelling and clearance run first if the store lacks them.",
+    )
+    p.add_argument("config", type=Path)
+    pose = {"nargs": 6, "type": float, "metavar": ("X", "Y", "Z", "ALPHA", "BETA", "GAMMA")}
+    p.add_argument("--start", help="start pose, angles in degrees (default: the config's)", **pose)
+    p.add_argument("--goal", help="goal pose, angles in degrees (default: the config's)", **pose)
+    p.add_argument("--seed", type=int, default=None, help="roadmap seed (default: the config's)")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="seconds to improve the path after the first one (0: the first path)",
+    )
+    p.add_argument("--no-cost", action="store_true", help="shortest path, no clearance penalty")
+    common(p)
     p = sub.add_parser("info", help="describe a workspace store")
     p.add_argument("store", type=Path)
     return parser
@@ -94,7 +119,7 @@ def main(argv=None) -> int:
 def _dispatch(args) -> int:
     from sgpgrid.app import runner
     from sgpgrid.app.config import load_config
-    from sgpgrid.workspace import label_workspace, open_workspace
+    from sgpgrid.workspace import clearance, label_workspace, open_workspace
 
     if args.command == "info":
         workspace = open_workspace(args.store)
@@ -102,23 +127,57 @@ def _dispatch(args) -> int:
         print(json.dumps(workspace.stages, indent=2))
         return 0
     options = {"workers": args.workers, "progress": not args.quiet, "client": _client(args.dask)}
-    if args.command == "label" and args.target.is_dir():
+    if args.command in ("label", "clearance") and args.target.is_dir():
         workspace = open_workspace(args.target)
-        label_workspace(workspace, **options)
-        print(f"labelled {workspace.path}: {workspace.stages['label']}")
+        stage = label_workspace if args.command == "label" else clearance
+        stage(workspace, **options)
+        print(f"{args.command} of {workspace.path}: {workspace.stages[args.command]}")
         return 0
-    config = load_config(args.config if args.command != "label" else args.target)
+    if args.command == "plan":
+        return _plan(args, options)
+    config = load_config(args.config if args.command not in ("label", "clearance") else args.target)
     if args.command == "evaluate":
         workspace = runner.evaluate_config(config, skip=not args.no_skip, **options)
         print(f"evaluated {workspace.path}: {workspace.stages['evaluate']}")
     elif args.command == "label":
         workspace = runner.label_config(config, **options)
         print(f"labelled {workspace.path}: {workspace.stages['label']}")
+    elif args.command == "clearance":
+        workspace = runner.clearance_config(config, **options)
+        print(f"clearance of {workspace.path}: {workspace.stages['clearance']}")
     else:
         result = runner.run_config(config, **options)
         print(f"results of {config.name!r} in {config.output}:")
         for path in result.files:
             print(f"  {path}")
+    return 0
+
+
+def _plan(args, options) -> int:
+    """``sgpgrid plan``: the config's query, overridden by the command line."""
+    from dataclasses import replace
+
+    from sgpgrid.app import runner
+    from sgpgrid.app.config import PlanConfig, load_config, pose_from_degrees
+
+    config = load_config(args.config)
+    settings = config.plan or PlanConfig()
+    changes = {"cost": False} if args.no_cost else {}
+    for name in ("start", "goal"):
+        value = getattr(args, name)
+        if value is not None:
+            changes[name] = pose_from_degrees(list(value), f"--{name}", "command line")
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.time_limit is not None:
+        if not args.time_limit >= 0:
+            raise SgpgridError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")
+        changes["time_limit"] = args.time_limit
+    config = replace(config, plan=replace(settings, **changes))
+    files = runner.plan_config(config, **options)
+    print(f"plan of {config.name!r} in {config.output}:")
+    for path in files:
+        print(f"  {path}")
     return 0
 
 

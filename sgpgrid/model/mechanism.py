@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sgpgrid import paper
+from sgpgrid.model import direct_kinematics as _dk
 from sgpgrid.model._kernels import kinematics as _k
 from sgpgrid.model.octahedral import Octahedral, detect_octahedral
 
@@ -102,6 +103,67 @@ class Mechanism:
         out = np.empty(flat.shape[0], dtype=np.int8)
         _k.state_batch(flat, self.base, self.platform, self.leg_min, self.leg_max, out)
         return out.reshape(shape)
+
+    # -- direct kinematics (docs/model.md section 10) ---------------------------------------
+    def dk(self, legs) -> np.ndarray | list[np.ndarray]:
+        """Every real direct-kinematics solution with z > 0 (3-3 mechanisms only).
+
+        Parameters
+        ----------
+        legs : array_like, shape (6,) or (m, 6)
+            Leg lengths (positive, finite); a 2-D array is a batch.
+
+        Returns
+        -------
+        ndarray, shape (k, 6), or a list of m of them
+            Poses ``(x, y, z, alpha, beta, gamma)`` (radians) with the platform origin above
+            the plane of the base points (z > 0 for a base in z = 0), sorted by z; ``(0, 6)``
+            when the legs admit no assembly. Leg limits are not applied.
+
+        Raises
+        ------
+        NotOctahedralError
+            If the mechanism is not a 3-3 (octahedral) one.
+        LegsError
+            Bad shape, NaN or inf, or non-positive legs.
+
+        See Also
+        --------
+        sgpgrid.model.direct_kinematics.direct_kinematics : both sides of the plane, counts.
+        """
+        if "_dk_pattern" not in self.__dict__:  # cached like `octahedral` (frozen dataclass)
+            pattern = _dk.octahedral_pattern(self.base, self.platform)
+            object.__setattr__(self, "_dk_pattern", pattern)
+        pattern = self.__dict__["_dk_pattern"]
+        return _dk.direct_kinematics(self.base, self.platform, legs, pattern=pattern)
+
+    def dk_near(self, legs, guess, *, tol: float = 1e-12, max_iter: int = 50) -> np.ndarray:
+        """The direct-kinematics solution near ``guess``, by damped Newton (any geometry).
+
+        Parameters
+        ----------
+        legs : array_like, shape (6,)
+            Leg lengths.
+        guess : array_like, shape (6,)
+            Starting pose ``(x, y, z, alpha, beta, gamma)``, radians.
+        tol : float
+            Converged when every leg is within ``tol`` of ``legs``.
+        max_iter : int
+            Newton iterations at most.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The pose, beta in [-pi/2, pi/2], alpha and gamma in (-pi, pi].
+
+        Raises
+        ------
+        DKConvergenceError
+            If Newton does not converge from ``guess``.
+        LegsError
+            Bad shapes, NaN or inf, non-positive legs or tolerances.
+        """
+        return _dk.dk_near(self.base, self.platform, legs, guess, tol=tol, max_iter=max_iter)
 
     # -- serialisation ----------------------------------------------------------------------
     def to_dict(self) -> dict:

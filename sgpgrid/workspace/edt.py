@@ -7,7 +7,9 @@ the mask ``state == s`` padded by one layer of False, restricted to that mask.
 
 The transform is separable (Felzenszwalb & Huttenlocher 2012, "Distance transforms of
 sampled functions"): one 1-D pass per axis on squared distances, the first from the
-indicator, the last followed by ``sqrt``. :func:`transform_axis` runs one pass on a block
+indicator, the last followed by ``sqrt`` (runs of at most ``WINDOW_RUN`` (in the kernels) cells
+use an exact search that stops at the clearance instead of FH's envelope, which is faster
+there). :func:`transform_axis` runs one pass on a block
 that spans the grid's full extent along the processed axis, so an out-of-core driver can
 feed it a column of chunks per axis; :func:`clearance_array` does the whole thing in
 memory.
@@ -101,7 +103,7 @@ def transform_axis(
         True for the last pass: write ``sqrt`` of the result, i.e. the clearance.
     check_values : bool, optional
         Verify that all states are in {-1, 0, 1} (two reductions over the block).
-        Other nonzero values would be treated as further labels.
+        Other nonzero values would be treated as further labels (untested).
 
     Returns
     -------
@@ -115,33 +117,30 @@ def transform_axis(
     ValueError
         On a wrong shape, layout, axis, extent or state value.
     """
+    axis = _check_block(state_block, g_in_block, axis, first, g_out_block, check_values)
+    if first:
+        g_in_block = g_out_block  # never read; any float32 array of the layout will do
+    shape = state_block.shape
+    n_outer, stride = math.prod(shape[:axis]), math.prod(shape[axis + 1 :])
+    flat = (state_block.reshape(-1), g_in_block.reshape(-1), g_out_block.reshape(-1))
+    _k.axis_pass(*flat, n_outer, shape[axis], stride, bool(first), bool(finish), _k.WINDOW_RUN)
+    return g_out_block
+
+
+def _check_block(state_block, g_in_block, axis, first, g_out_block, check_values) -> int:
+    """Validate the arguments of :func:`transform_axis`; return the non-negative axis."""
     _check_state(state_block, check_values)
     if not state_block.flags.c_contiguous:
         raise ValueError("state_block must be C-contiguous")
     shape = state_block.shape
     if not -len(shape) <= axis < len(shape):
         raise ValueError(f"axis {axis} out of range for {len(shape)} dimensions")
-    axis %= len(shape)
     _check_g("g_out_block", g_out_block, shape, writeable=True)
-    if first:
-        g_in_block = g_out_block  # never read; any float32 array of the layout will do
-    else:
+    if not first:
         if g_in_block is None:
             raise ValueError("g_in_block is required unless first=True")
         _check_g("g_in_block", g_in_block, shape, writeable=False)
-    n_outer = math.prod(shape[:axis])
-    stride = math.prod(shape[axis + 1 :])
-    _k.axis_pass(
-        state_block.reshape(-1),
-        g_in_block.reshape(-1),
-        g_out_block.reshape(-1),
-        n_outer,
-        shape[axis],
-        stride,
-        bool(first),
-        bool(finish),
-    )
-    return g_out_block
+    return axis % len(shape)
 
 
 def clearance_array(

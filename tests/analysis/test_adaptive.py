@@ -135,6 +135,9 @@ def test_depth_zero_is_the_uniform_grid_exactly(mech):
             assert result.levels[0].cells == n**3
 
 
+@pytest.mark.slow
+@pytest.mark.slow
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("region", "leg_bounds", "bounds"),
     [
@@ -198,6 +201,7 @@ def test_interval_brackets_the_uniform_grid_of_the_finest_cells(mech, n, depth):
     assert result.volume == pytest.approx(v_fine, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_neighbour_rule_alone_misses_the_thin_features(mech):
     # the tapered regions under the workspace: in no base cell's centre at n = 11
     _, v_fine, _ = fine_volume(mech, 11, 3, "cells")
@@ -205,6 +209,7 @@ def test_neighbour_rule_alone_misses_the_thin_features(mech):
     assert v_fine - alone.volume > 0.02
 
 
+@pytest.mark.slow
 def test_bound_shrinks_by_about_half_per_level(mech):
     result = adaptive_volume(mech, base_n=21, depth=5)
     bounds = np.array([v.bound for v in result.levels])
@@ -218,6 +223,7 @@ def test_bound_shrinks_by_about_half_per_level(mech):
     assert result.volume == pytest.approx(2.712406, abs=2e-4)
 
 
+@pytest.mark.slow
 def test_box_region_against_cells_region(mech):
     # the workspace lies inside the paper's box: the same volume; "box" drops the overhang's
     # undecided (leg-limit) cells, so its interval is narrower
@@ -245,6 +251,7 @@ def test_box_region_against_cells_region(mech):
     ).volume == pytest.approx(expected, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_negative_aspect_is_the_mirror_image(mech):
     below = ((-3.0, 3.0), (-3.0, 3.0), (-2.0, 0.0))
     mirror = adaptive_volume(mech, base_n=21, depth=3, bounds=below, aspect=-1)

@@ -5,6 +5,9 @@ import pytest
 
 from sgpgrid import Grid, evaluate, label
 
+# the 21^6 grid (or a Dask cluster): pointless without the JIT, so not in `make coverage`
+pytestmark = pytest.mark.slow
+
 distributed = pytest.importorskip("distributed")
 
 

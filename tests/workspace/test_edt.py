@@ -44,13 +44,30 @@ shapes = (
 quick = settings(deadline=None, max_examples=60, suppress_health_check=[HealthCheck.too_slow])
 
 
+def clearance_forced(state: np.ndarray, window_run: int) -> np.ndarray:
+    """clearance_array with one run strategy forced: 0 is FH only, a big value no FH."""
+    g = np.full(state.shape, np.nan, np.float32)
+    flat, last = g.reshape(-1), state.ndim - 1
+    for axis, n in enumerate(state.shape):
+        outer, stride = math.prod(state.shape[:axis]), math.prod(state.shape[axis + 1 :])
+        args = (outer, n, stride, axis == 0, axis == last, window_run)
+        edt_kernels.axis_pass(state.reshape(-1), flat, flat, *args)
+    return g
+
+
+def assert_all_strategies_match(state: np.ndarray) -> None:
+    expected = clearance_reference(state)
+    got = clearance_array(state)
+    assert got.dtype == np.float32 and got.shape == state.shape
+    np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(clearance_forced(state, 0), expected)
+    np.testing.assert_array_equal(clearance_forced(state, 10**9), expected)
+
+
 @quick
 @given(shape=shapes, kind=st.sampled_from(KINDS), seed=st.integers(0, 2**32 - 1))
 def test_matches_scipy_reference(shape, kind, seed):
-    state = make_state(shape, kind, seed)
-    got = clearance_array(state)
-    assert got.dtype == np.float32 and got.shape == state.shape
-    np.testing.assert_array_equal(got, clearance_reference(state))
+    assert_all_strategies_match(make_state(shape, kind, seed))
 
 
 @pytest.mark.parametrize(
@@ -70,8 +87,7 @@ def test_matches_scipy_reference(shape, kind, seed):
 )
 def test_matches_scipy_reference_fixed(shape, kind):
     """Bigger fixed cases: long runs (many envelope pops), many tiles, partial tiles."""
-    state = make_state(shape, kind, 12345)
-    np.testing.assert_array_equal(clearance_array(state), clearance_reference(state))
+    assert_all_strategies_match(make_state(shape, kind, 12345))
 
 
 def brute_force(state: np.ndarray) -> np.ndarray:
@@ -98,7 +114,9 @@ def brute_force(state: np.ndarray) -> np.ndarray:
 def test_matches_brute_force(shape, kind, seed):
     """Checks the definition itself, independently of scipy."""
     state = make_state(shape, kind, seed)
-    np.testing.assert_array_equal(clearance_array(state), brute_force(state))
+    expected = brute_force(state)
+    np.testing.assert_array_equal(clearance_array(state), expected)
+    np.testing.assert_array_equal(clearance_forced(state, 0), expected)
 
 
 def blockwise_clearance(state, order, chunks_per_pass):

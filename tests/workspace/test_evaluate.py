@@ -97,6 +97,7 @@ def test_store_round_trip_and_attributes(paper, tmp_path):
     assert ws.stages["evaluate"]["positive"] == int(np.count_nonzero(again.state[...] == 1))
 
 
+@pytest.mark.slow
 def test_chunk_skipping_changes_nothing(paper, tmp_path):
     grid = eq17_grid(11)
     a = evaluate(paper, grid, tmp_path / "a.zarr", chunks=(3,) * 6, progress=False)
@@ -138,6 +139,7 @@ def _done_chunks(store: Path) -> int:
         return 0
 
 
+@pytest.mark.slow
 def test_sigkill_mid_run_resumes_bit_identical(paper, tmp_path):
     store = tmp_path / "killed.zarr"
     child = subprocess.Popen(

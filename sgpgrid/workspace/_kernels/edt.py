@@ -10,7 +10,8 @@ the 1-D input is ``f_j = g_j`` where ``state_j == s`` and 0 elsewhere, plus zero
 query on one side of a site ``p`` with ``f_p = 0``, any site ``k`` beyond ``p`` has
 ``(i - k)**2 + f_k >= (i - k)**2 > (i - p)**2``. So each maximal run of equal nonzero state
 is transformed on its own, between its two bounding zero sites, and the two aspects are
-done in the same sweep over a line. A line of zeros costs one read and one write per cell.
+done in the same sweep over a line. Short runs use a search that stops at the clearance
+(cheaper than FH there), long ones FH (linear). A line of zeros costs a read and a write.
 
 Exactness: every value is an integer. FH's intersection test is done by cross
 multiplication instead of division, so it is exact in float64 (products stay far below
@@ -19,8 +20,10 @@ multiplication instead of division, so it is exact in float64 (products stay far
 Memory access: a line along a non-last axis is strided. Lines are processed in tiles of up
 to ``TILE`` lines that are adjacent in memory, so each read or write of the grid touches a
 contiguous row of the tile (whole cache lines); the tile is transposed into line-major
-scratch buffers. The scratch also makes in-place use (``g_in is g_out``) safe: a tile is
-fully read before any of it is written, and tiles are disjoint.
+scratch buffers. All-zero tiles (most of a workspace) are found by a streaming OR sweep
+over the contiguous slab and written as zeros without being transposed. The scratch also
+makes in-place use (``g_in is g_out``) safe: a tile is fully read before any of it is
+written, and tiles are disjoint. Along the last axis lines are contiguous and need no tile.
 """
 
 from __future__ import annotations
@@ -31,29 +34,7 @@ from sgpgrid._jit import serial
 
 TILE = 32  # lines per tile: 32 float32 = 2 cache lines per row of the grid
 SWEEP = 128 * TILE  # columns per emptiness sweep: its OR accumulator stays in L1
-
-
-@serial
-def _runs_first(s_line, n, out):
-    """First pass on one line: squared 1-D distance to the ends of each run.
-
-    Without a finite f inside a run, the nearest different site is simply the nearer of
-    the two bounding zero sites (FH's f = +inf case collapses to this).
-    """
-    j = 0
-    while j < n:
-        s = s_line[j]
-        if s == 0:
-            out[j] = 0.0
-            j += 1
-            continue
-        a = j
-        while j < n and s_line[j] == s:
-            j += 1
-        # run [a, j), zero sites at a - 1 and j
-        for k in range(a, j):
-            d = min(k - a + 1, j - k)
-            out[k] = d * d
+WINDOW_RUN = 16  # longest run done by the stopping search (vs FH: 1.6x faster when dense)
 
 
 @serial
@@ -102,8 +83,29 @@ def _run_envelope(f_line, a, b, out, v, h):
 
 
 @serial
-def _runs_next(s_line, f_line, n, out, v, h):
-    """A later pass on one line: FH on every run of equal nonzero state."""
+def _run_window(f_line, a, b, out):
+    """Exact minimum for the run [a, b) by a search that stops as soon as it can.
+
+    ``u`` starts at the best of the cell itself and the two zero sites; a site at distance
+    ``d`` costs at least ``d**2``, so the search ends once ``d**2 >= u``. The cost per cell
+    is O(clearance), with no branchy envelope: faster than FH on the short runs of a
+    cluttered grid; FH keeps long runs O(length).
+    """
+    for q in range(a, b):
+        u = min(np.float64(f_line[q]), float(min(q - a + 1, b - q)) ** 2)
+        d = 1
+        while d * d < u:
+            if q - d >= a:
+                u = min(u, d * d + np.float64(f_line[q - d]))
+            if q + d < b:
+                u = min(u, d * d + np.float64(f_line[q + d]))
+            d += 1
+        out[q] = u
+
+
+@serial
+def _line(s_line, f_line, n, first, window_run, out, v, h):
+    """One line: each maximal run of equal nonzero state, between its two zero sites."""
     j = 0
     while j < n:
         s = s_line[j]
@@ -114,15 +116,27 @@ def _runs_next(s_line, f_line, n, out, v, h):
         a = j
         while j < n and s_line[j] == s:
             j += 1
-        _run_envelope(f_line, a, j, out, v, h)
+        if first:  # f = +inf inside the run: the nearer zero site wins (FH, f = indicator)
+            for k in range(a, j):
+                d = min(k - a + 1, j - k)
+                out[k] = d * d
+        elif j - a <= window_run:
+            _run_window(f_line, a, j, out)
+        else:
+            _run_envelope(f_line, a, j, out, v, h)
+
+
+# Hot loops index 1-D slices with the bare loop counter, not ``array[offset + i]``: the
+# computed index gets Numba's negative-index wraparound, which kept LLVM from vectorizing
+# (measured: the OR sweep over a slab was 5-10x slower that way).
 
 
 @serial
-def _any_nonzero(state, lo, hi):
-    """Whether ``state[lo:hi]`` has a nonzero value (a branch-free OR: vectorizes)."""
+def _any_nonzero(values):
+    """Whether a 1-D int8 array has a nonzero value (a branch-free OR: vectorizes)."""
     acc = np.int8(0)
-    for i in range(lo, hi):
-        acc |= state[i]
+    for i in range(values.size):
+        acc |= values[i]
     return acc != 0
 
 
@@ -137,13 +151,15 @@ def _flag_tiles(state, slab, n, stride, tile, flags, acc):
     span = acc.size  # a multiple of tile
     for c0 in range(0, stride, span):
         m = min(span, stride - c0)
-        acc[:m] = 0
+        a = acc[:m]
+        a[:] = 0
         for j in range(n):
-            row = slab + j * stride + c0
+            start = slab + j * stride + c0
+            row = state[start : start + m]
             for i in range(m):
-                acc[i] |= state[row + i]
+                a[i] |= row[i]
         for t in range(c0 // tile, (c0 + m + tile - 1) // tile):
-            flags[t] = _any_nonzero(acc, t * tile - c0, min((t + 1) * tile - c0, m))
+            flags[t] = _any_nonzero(a[t * tile - c0 : min((t + 1) * tile - c0, m)])
 
 
 @serial
@@ -160,70 +176,76 @@ def _zero_empty_tiles(g_out, slab, n, stride, tile, flags):
             t0 = t
             while t < nt and not flags[t]:
                 t += 1
-            for i in range(row + t0 * tile, row + min(t * tile, stride)):
-                g_out[i] = 0.0
+            g_out[row + t0 * tile : row + min(t * tile, stride)] = 0.0
 
 
 @serial
 def _gather_tile(state, g_in, base, stride, n, w, first, ts, tf, nz):
     """Copy ``w`` adjacent lines into line-major scratch, flagging the nonzero lines."""
-    for i in range(w):
-        nz[i] = False
     for j in range(n):
-        row = base + j * stride
+        row = state[base + j * stride : base + j * stride + w]
         for i in range(w):
-            x = state[row + i]
-            ts[i, j] = x
-            if x != 0:
-                nz[i] = True
+            ts[i, j] = row[i]
+    for i in range(w):
+        nz[i] = _any_nonzero(ts[i])
     if not first:
         for j in range(n):
-            row = base + j * stride
+            row_g = g_in[base + j * stride : base + j * stride + w]
             for i in range(w):
-                tf[i, j] = g_in[row + i]
+                tf[i, j] = row_g[i]
 
 
 @serial
 def _scatter_tile(g_out, base, stride, n, w, finish, to):
     """Write ``w`` transformed lines back; sqrt (in float64, then rounded) if finishing."""
     for j in range(n):
-        row = base + j * stride
+        row = g_out[base + j * stride : base + j * stride + w]
         if finish:
             for i in range(w):
-                g_out[row + i] = np.float32(np.sqrt(to[i, j]))
+                row[i] = np.float32(np.sqrt(to[i, j]))
         else:
             for i in range(w):
-                g_out[row + i] = np.float32(to[i, j])
+                row[i] = np.float32(to[i, j])
 
 
 @serial
-def _contiguous_pass(state, g_in, g_out, n_lines, n, first, finish):
+def _write_line(g_line, out, finish):
+    """Store one transformed contiguous line (sqrt in float64, then rounded, if finishing)."""
+    if finish:
+        for j in range(out.size):
+            g_line[j] = np.float32(np.sqrt(out[j]))
+    else:
+        for j in range(out.size):
+            g_line[j] = np.float32(out[j])
+
+
+@serial
+def _contiguous_pass(state, g_in, g_out, n_lines, n, first, finish, window_run):
     """The last axis (stride 1): lines are contiguous, so no tile is needed.
 
     Groups of ``TILE`` lines are first checked at once (one contiguous OR); an all-zero
     group is written as zeros without looking at its lines.
     """
-    out = np.empty((1, n), np.float64)
+    out = np.empty(n, np.float64)
     v = np.empty(n + 2, np.int64)
     h = np.empty(n + 2, np.float64)
     for l0 in range(0, n_lines, TILE):
         l1 = min(l0 + TILE, n_lines)
-        if not _any_nonzero(state, l0 * n, l1 * n):
-            for i in range(l0 * n, l1 * n):
-                g_out[i] = 0.0
+        if not _any_nonzero(state[l0 * n : l1 * n]):
+            g_out[l0 * n : l1 * n] = 0.0
             continue
         for line in range(l0, l1):
             base = line * n
             s_line = state[base : base + n]
-            if first:
-                _runs_first(s_line, n, out[0])
-            else:  # g_in is read into h before out is written: g_in may be g_out
-                _runs_next(s_line, g_in[base : base + n], n, out[0], v, h)
-            _scatter_tile(g_out, base, 1, n, 1, finish, out)
+            if not _any_nonzero(s_line):
+                g_out[base : base + n] = 0.0
+            else:  # reads g_in only (not if first); out is scratch: g_in may be g_out
+                _line(s_line, g_in[base : base + n], n, first, window_run, out, v, h)
+                _write_line(g_out[base : base + n], out, finish)
 
 
 @serial
-def axis_pass(state, g_in, g_out, n_outer, n, stride, first, finish):
+def axis_pass(state, g_in, g_out, n_outer, n, stride, first, finish, window_run):
     """One separable pass over every line of a C-contiguous block along one axis.
 
     Parameters
@@ -240,9 +262,12 @@ def axis_pass(state, g_in, g_out, n_outer, n, stride, first, finish):
         Transform the indicator (f = 0 / +inf) instead of ``g_in``.
     finish : bool
         Write ``sqrt`` of the result (the clearance) instead of squared distances.
+    window_run : int
+        Runs of at most this many cells use the stopping search, longer ones FH (both are
+        exact; :data:`WINDOW_RUN` is the measured choice, tests force each).
     """
     if stride == 1:
-        _contiguous_pass(state, g_in, g_out, n_outer, n, first, finish)
+        _contiguous_pass(state, g_in, g_out, n_outer, n, first, finish, window_run)
         return
     tile = min(stride, TILE)
     flags = np.empty((stride + tile - 1) // tile, np.bool_)
@@ -266,12 +291,10 @@ def axis_pass(state, g_in, g_out, n_outer, n, stride, first, finish):
             w = min(tile, stride - t * tile)
             _gather_tile(state, g_in, base, stride, n, w, first, ts, tf, nz)
             for i in range(w):
-                if not nz[i]:
-                    to[i, :] = 0.0
-                elif first:
-                    _runs_first(ts[i], n, to[i])
+                if nz[i]:
+                    _line(ts[i], tf[i], n, first, window_run, to[i], v, h)
                 else:
-                    _runs_next(ts[i], tf[i], n, to[i], v, h)
+                    to[i, :] = 0.0
             _scatter_tile(g_out, base, stride, n, w, finish, to)
 
 
