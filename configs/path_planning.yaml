@@ -11,7 +11,7 @@ grid:
   gamma: [-90, 90]
   n: 21
 output: results/path_planning
-stages: [evaluate, label, clearance, plan]
+stages: [evaluate, label, clearance, plan, assembly]
 # Paper section 5.3, Eq. 21: p1 -> p2 in the positive aspect (angles in degrees).
 plan:
   start: [-0.3, 1.2, 1.4, -27, 9, -9]
@@ -19,3 +19,8 @@ plan:
   seed: 0
   time_limit: 2.0
   cost: true
+# Paper section 5.4, Eqs. 23-27: from px1 to another assembly mode of its legs (px2).
+assembly:
+  pose: [0.30, 0.90, 0.40, -90, -45, 45]
+  seed: 0
+  time_limit: 1.0

@@ -22,6 +22,7 @@ from sgpgrid.errors import (
     DisconnectedError,
     GridError,
     InvalidPoseError,
+    NoAssemblyModeError,
     NoPathFoundError,
     PlanningError,
     SgpgridError,
@@ -29,7 +30,7 @@ from sgpgrid.errors import (
     StoreError,
 )
 from sgpgrid.model import Mechanism, aspect
-from sgpgrid.planning import Plan, Validity, plan
+from sgpgrid.planning import Plan, Validity, assembly_modes, plan, plan_assembly_change
 from sgpgrid.workspace import (
     ComponentTable,
     Execution,
@@ -58,6 +59,7 @@ __all__ = [
     "GridError",
     "InvalidPoseError",
     "Mechanism",
+    "NoAssemblyModeError",
     "NoPathFoundError",
     "Plan",
     "PlanningError",
@@ -69,6 +71,7 @@ __all__ = [
     "__version__",
     "adaptive_volume",
     "aspect",
+    "assembly_modes",
     "build_workspace",
     "clearance",
     "config_from_dict",
@@ -82,6 +85,7 @@ __all__ = [
     "load_config",
     "open_workspace",
     "plan",
+    "plan_assembly_change",
     "position_masks",
     "run_config",
     "volume_bounded_orientation",

@@ -41,3 +41,7 @@ class DisconnectedError(PlanningError):
 
 class NoPathFoundError(PlanningError):
     """The budget ran out before start and goal were connected."""
+
+
+class NoAssemblyModeError(PlanningError):
+    """No other assembly mode of a pose's legs can be reached without a singularity."""

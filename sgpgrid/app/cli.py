@@ -13,42 +13,55 @@ from pathlib import Path
 
 from sgpgrid.errors import SgpgridError
 
+_POSE = {"nargs": 6, "type": float, "metavar": ("X", "Y", "Z", "ALPHA", "BETA", "GAMMA")}
+
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sgpgrid", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", required=True)
+    _stage_commands(sub)
+    _planning_commands(sub)
+    p = sub.add_parser("info", help="describe a workspace store")
+    p.add_argument("store", type=Path)
+    return parser
 
-    def common(p):
-        p.add_argument(
-            "--workers",
-            type=_positive,
-            default=None,
-            help="threads (default: NUMBA_NUM_THREADS or the cores)",
-        )
-        p.add_argument("--quiet", action="store_true", help="no progress bars")
-        p.add_argument(
-            "--dask",
-            metavar="ADDRESS",
-            default=None,
-            help="run chunks on the Dask scheduler at ADDRESS ('local' starts one)",
-        )
 
+def _common(p) -> None:
+    p.add_argument(
+        "--workers",
+        type=_positive,
+        default=None,
+        help="threads (default: NUMBA_NUM_THREADS or the cores)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        default=None,
+        help="run chunks on the Dask scheduler at ADDRESS ('local' starts one)",
+    )
+
+
+def _stage_commands(sub) -> None:
     p = sub.add_parser("run", help="run every stage of a config and write its results")
-    p.add_argument("config", type=Path)
-    common(p)
+    p.add_argument("config", type=Path, help="a run configuration (YAML; see configs/)")
+    _common(p)
     p = sub.add_parser("evaluate", help="stage 1: evaluate the cell states into the store")
-    p.add_argument("config", type=Path)
+    p.add_argument("config", type=Path, help="a run configuration (YAML; see configs/)")
     p.add_argument("--no-skip", action="store_true", help="do not skip chunks by leg bounds")
-    common(p)
+    _common(p)
     p = sub.add_parser("label", help="stage 2: label the face-connected components")
     p.add_argument("target", type=Path, help="a config file or a workspace store")
-    common(p)
+    _common(p)
     p = sub.add_parser(
         "clearance", help="stage 3: every cell's distance to its component's boundary"
     )
     p.add_argument("target", type=Path, help="a config file or a workspace store")
-    common(p)
+    _common(p)
+
+
+def _planning_commands(sub) -> None:
     p = sub.add_parser(
         "plan",
         help="plan a singularity-free path (runs the stages the store lacks)",
@@ -56,10 +69,9 @@ def _parser() -> argparse.ArgumentParser:
         "and write plan.csv, plan.json and figures (paper Figs. 7 and 9) into the config's "
         "output directory. Evaluation, labelling and clearance run first if the store lacks them.",
     )
-    p.add_argument("config", type=Path)
-    pose = {"nargs": 6, "type": float, "metavar": ("X", "Y", "Z", "ALPHA", "BETA", "GAMMA")}
-    p.add_argument("--start", help="start pose, angles in degrees (default: the config's)", **pose)
-    p.add_argument("--goal", help="goal pose, angles in degrees (default: the config's)", **pose)
+    p.add_argument("config", type=Path, help="a run configuration (YAML; see configs/)")
+    p.add_argument("--start", help="start pose, angles in degrees (default: the config's)", **_POSE)
+    p.add_argument("--goal", help="goal pose, angles in degrees (default: the config's)", **_POSE)
     p.add_argument("--seed", type=int, default=None, help="roadmap seed (default: the config's)")
     p.add_argument(
         "--time-limit",
@@ -68,10 +80,18 @@ def _parser() -> argparse.ArgumentParser:
         help="seconds to improve the path after the first one (0: the first path)",
     )
     p.add_argument("--no-cost", action="store_true", help="shortest path, no clearance penalty")
-    common(p)
-    p = sub.add_parser("info", help="describe a workspace store")
-    p.add_argument("store", type=Path)
-    return parser
+    _common(p)
+    p = sub.add_parser(
+        "assembly",
+        help="move to another assembly mode of a pose's legs without a singularity",
+        description="List the other direct-kinematics solutions of a pose's legs and plan a "
+        "singularity-free motion to the nearest reachable one (or --target); writes "
+        "assembly.csv, assembly.json, assembly_modes.json and a figure like the paper's Fig. 8.",
+    )
+    p.add_argument("config", type=Path, help="a run configuration (YAML; see configs/)")
+    p.add_argument("--pose", help="the pose, angles in degrees (default: the config's)", **_POSE)
+    p.add_argument("--target", help="the mode to reach, angles in degrees", **_POSE)
+    _common(p)
 
 
 def _positive(text: str) -> int:
@@ -135,6 +155,8 @@ def _dispatch(args) -> int:
         return 0
     if args.command == "plan":
         return _plan(args, options)
+    if args.command == "assembly":
+        return _assembly(args, options)
     config = load_config(args.config if args.command not in ("label", "clearance") else args.target)
     if args.command == "evaluate":
         workspace = runner.evaluate_config(config, skip=not args.no_skip, **options)
@@ -176,6 +198,24 @@ def _plan(args, options) -> int:
     config = replace(config, plan=replace(settings, **changes))
     files = runner.plan_config(config, **options)
     print(f"plan of {config.name!r} in {config.output}:")
+    for path in files:
+        print(f"  {path}")
+    return 0
+
+
+def _assembly(args, options) -> int:
+    """``sgpgrid assembly``: the config's (or the command line's) assembly-mode change."""
+    from sgpgrid.app import runner
+    from sgpgrid.app.config import load_config, pose_from_degrees
+
+    config = load_config(args.config)
+    poses = {
+        name: pose_from_degrees(list(value), f"--{name}", "command line")
+        for name in ("pose", "target")
+        if (value := getattr(args, name)) is not None
+    }
+    files = runner.assembly_config(config, **options, **poses)
+    print(f"assembly-mode change of {config.name!r} in {config.output}:")
     for path in files:
         print(f"  {path}")
     return 0

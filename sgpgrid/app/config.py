@@ -20,10 +20,11 @@ from sgpgrid.model import Mechanism
 from sgpgrid.workspace import AXES, Grid
 
 PRESETS = {"paper33": Mechanism.paper}
-STAGES = ("evaluate", "label", "clearance", "volume", "figures", "plan")
+STAGES = ("evaluate", "label", "clearance", "volume", "figures", "plan", "assembly")
 DEFAULT_STAGES = ("evaluate", "label", "volume", "figures")  # `stages` omitted
 MAX_NODES = 100_000  # per axis; far beyond any grid that fits a disk, and safe from overflow
-_TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages", "plan"}
+_TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages", "plan", "assembly"}
+_ASSEMBLY_KEYS = {"pose", "target", "seed", "time_limit", "cost"}
 _PLAN_KEYS = {"start", "goal", "seed", "time_limit", "cost", "clearance_weight"}
 _MECH_KEYS = {"preset", "base", "platform", "leg_limits", "name"}
 _GRID_KEYS = set(AXES) | {"n", "orientation"}
@@ -54,6 +55,20 @@ class PlanConfig:
 
 
 @dataclass(frozen=True)
+class AssemblyConfig:
+    """The ``assembly:`` section: an assembly-mode change from ``pose`` (radians here).
+
+    ``target`` None means the nearest reachable mode (paper Eq. 22).
+    """
+
+    pose: tuple[float, ...] | None = None
+    target: tuple[float, ...] | None = None
+    seed: int = 0
+    time_limit: float = 1.0
+    cost: bool = True
+
+
+@dataclass(frozen=True)
 class Config:
     """A resolved run configuration.
 
@@ -81,6 +96,7 @@ class Config:
     stages: tuple[str, ...] = DEFAULT_STAGES
     source: str = "<api>"
     plan: PlanConfig | None = None
+    assembly: AssemblyConfig | None = None
 
     @property
     def store_path(self) -> Path:
@@ -126,7 +142,8 @@ def config_from_dict(data: Any, *, source: str = "<api>") -> Config:
         raise err("output", "must be a directory path (a string)")
     output_path = Path(output)  # relative paths are relative to where the user runs
     plan = _plan(data["plan"], err) if "plan" in data else None
-    default = list(DEFAULT_STAGES) + (["plan"] if plan else [])
+    assembly = _assembly(data["assembly"], err) if "assembly" in data else None
+    default = [*DEFAULT_STAGES, *(["plan"] if plan else []), *(["assembly"] if assembly else [])]
     stages = data.get("stages", default)
     if not isinstance(stages, list) or not all(isinstance(s, str) for s in stages):
         raise err("stages", f"must be a list of stage names from {list(STAGES)}")
@@ -137,15 +154,32 @@ def config_from_dict(data: Any, *, source: str = "<api>") -> Config:
         raise err("stages", f"each stage at most once, in the order {list(STAGES)}")
     if "plan" in stages and (plan is None or plan.start is None or plan.goal is None):
         raise err("plan", "the plan stage needs a plan: section with start and goal")
-    if "plan" in stages and grid.ndim != 6:
-        raise err("plan", "planning needs a 6-axis grid (give alpha, beta and gamma)")
-    return Config(name, mechanism, grid, chunks, output_path, tuple(stages), source, plan)
+    if "assembly" in stages and (assembly is None or assembly.pose is None):
+        raise err("assembly", "the assembly stage needs an assembly: section with a pose")
+    if ("plan" in stages or "assembly" in stages) and grid.ndim != 6:
+        raise err("grid", "planning needs a 6-axis grid (give alpha, beta and gamma)")
+    return Config(name, mechanism, grid, chunks, output_path, tuple(stages), source, plan, assembly)
 
 
 def pose_from_degrees(value, key: str, source: str = "<api>") -> tuple[float, ...]:
     """A pose given as YAML or on the command line (angles in degrees), in radians."""
     x = _vector(value, 6, key, _Errors(source))
     return tuple(x[:3]) + tuple(math.radians(a) for a in x[3:])
+
+
+def _assembly(data, err: _Errors) -> AssemblyConfig:
+    if not isinstance(data, dict):
+        raise err("assembly", "must be a mapping with a pose (angles in degrees)")
+    err.unknown_keys("assembly", data, _ASSEMBLY_KEYS)
+    poses = {
+        key: pose_from_degrees(data[key], f"assembly.{key}", err.source)
+        for key in ("pose", "target")
+        if key in data
+    }
+    query = _plan({k: data[k] for k in ("seed", "time_limit", "cost") if k in data}, err)
+    return AssemblyConfig(
+        poses.get("pose"), poses.get("target"), query.seed, query.time_limit, query.cost
+    )
 
 
 def _plan(data, err: _Errors) -> PlanConfig:

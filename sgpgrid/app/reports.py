@@ -156,3 +156,44 @@ def plan_report(workspace: Workspace, output: Path, settings, start, goal, *, ti
             )
         )
     return files
+
+
+def assembly_report(workspace, output: Path, settings, pose, target, *, title: str) -> list:
+    """Plan an assembly-mode change; write assembly.csv, .json, the modes and Fig. 8."""
+    from sgpgrid.planning import assembly_modes, figures, plan_assembly_change
+
+    modes = assembly_modes(workspace, pose)
+    result = plan_assembly_change(
+        workspace,
+        pose,
+        target,
+        seed=settings.seed,
+        time_limit=settings.time_limit,
+        cost=settings.cost,
+    )
+    output.mkdir(parents=True, exist_ok=True)
+    listing = [
+        {
+            "pose": m.pose.tolist(),
+            "distance": m.distance,
+            "aspect": m.aspect,
+            "inside": m.inside,
+            "component": m.component,
+            "reachable": m.reachable,
+            "reason": m.reason,
+        }
+        for m in modes
+    ]
+    modes_path = output / "assembly_modes.json"
+    modes_path.write_text(json.dumps(listing, indent=1) + "\n")
+    spread = float(abs(result.legs[0] - result.legs[-1]).max())
+    label = (
+        f"{title}: assembly-mode change, first path {result.first_path_seconds:.3g} s, "
+        f"legs equal at both ends to {spread:.1e}"
+    )
+    return [
+        result.to_csv(output / "assembly.csv"),
+        result.to_json(output / "assembly.json"),
+        modes_path,
+        figures.trajectory_figure(result, output / "assembly.png", title=label),
+    ]

@@ -12,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sgpgrid.app.config import Config, PlanConfig
+from sgpgrid.app.config import AssemblyConfig, Config, PlanConfig
 from sgpgrid.errors import ConfigError, StoreError
+from sgpgrid.planning.checks import checked_pose
 from sgpgrid.workspace import (
     Execution,
     Workspace,
@@ -114,8 +115,28 @@ def plan_config(
     goal = goal if goal is not None else settings.goal
     if start is None or goal is None:
         raise ConfigError(f"{config.source}: plan: give a start and a goal (or --start, --goal)")
+    for name, pose in (("start", start), ("goal", goal)):
+        checked_pose(config, pose, name)  # before any stage runs: nothing written for bad input
     workspace = prepare_for_planning(config, workers=workers, progress=progress, client=client)
     return plan_report(workspace, config.output, settings, start, goal, title=config.name)
+
+
+def assembly_config(
+    config: Config, *, workers=None, progress=True, client=None, pose=None, target=None
+) -> list:
+    """Stage ``assembly``: an assembly-mode change from the config's pose (or ``pose``)."""
+    from sgpgrid.app.reports import assembly_report
+
+    settings = config.assembly or AssemblyConfig()
+    pose = pose if pose is not None else settings.pose
+    target = target if target is not None else settings.target
+    if pose is None:
+        raise ConfigError(f"{config.source}: assembly: give a pose (or --pose)")
+    checked_pose(config, pose, "pose")
+    if target is not None:
+        checked_pose(config, target, "target")
+    workspace = prepare_for_planning(config, workers=workers, progress=progress, client=client)
+    return assembly_report(workspace, config.output, settings, pose, target, title=config.name)
 
 
 def volume_config(config: Config, *, workers=None, progress=True, client=None) -> list:
@@ -148,6 +169,7 @@ STAGE_FUNCTIONS = {
     "label": label_config,
     "clearance": clearance_config,
     "plan": plan_config,
+    "assembly": assembly_config,
     "volume": volume_config,
     "figures": figures_config,
 }

@@ -154,6 +154,13 @@ def _sorted(poses: np.ndarray) -> np.ndarray:
     return poses[np.lexsort(keys)]
 
 
+def _split(out: np.ndarray, counts: np.ndarray, include_lower: bool) -> list[np.ndarray]:
+    """The kernel's padded ``(m, MAX_SOL, 6)`` output as m arrays (upper ones, or all sorted)."""
+    if include_lower:
+        return [_sorted(o[: nu + nl]) for o, (nu, nl) in zip(out, counts.tolist(), strict=True)]
+    return [o[:nu].copy() for o, nu in zip(out, counts[:, 0].tolist(), strict=True)]
+
+
 def direct_kinematics(
     base: ArrayLike,
     platform: ArrayLike,
@@ -209,10 +216,7 @@ def direct_kinematics(
     if np.any(counts[:, 0] < 0):
         bad = batch[np.flatnonzero(counts[:, 0] < 0)[0]].tolist()
         raise DKConvergenceError(f"eigenvalue iteration did not converge for legs {bad}")
-    if include_lower:
-        sols = [_sorted(o[: nu + nl]) for o, (nu, nl) in zip(out, counts, strict=True)]
-    else:
-        sols = [o[:nu].copy() for o, nu in zip(out, counts[:, 0].tolist(), strict=True)]
+    sols = _split(out, counts, include_lower)
     if lg.ndim == 1:
         sols, counts = sols[0], (int(counts[0, 0]), int(counts[0, 1]))
     return (sols, counts) if return_counts else sols

@@ -13,6 +13,9 @@ _ASPECT = {1: "positive", -1: "negative"}
 def checked_pose(workspace: Workspace, pose, name: str) -> np.ndarray:
     """``pose`` as a float array, or an :class:`InvalidPoseError` saying what is wrong.
 
+    ``workspace`` is anything with the ``grid`` and ``mechanism`` of the query (a workspace,
+    or a config before its store exists).
+
     Checks, in order: six finite numbers; inside the grid's cells (bounds plus half a cell,
     naming the coordinate and the bound); legs strictly inside their limits (naming the leg,
     its length and the limit); det K not zero to within rounding (docs/model.md section 4).

@@ -30,7 +30,8 @@ from sgpgrid.workspace import Execution, Workspace
 
 FIRST_BATCH = 32
 MAX_BATCH = 4096
-_CACHE: OrderedDict = OrderedDict()
+_ROADMAPS: OrderedDict = OrderedDict()  # (store, hash, component, seed, weight) -> Roadmap
+_VALIDITY: OrderedDict = OrderedDict()  # (store, hash, component, weight) -> Validity
 _CACHE_SIZE = 4
 
 
@@ -70,7 +71,8 @@ def plan(
     timeout : float
         Seconds after which the search for a first path gives up.
     reuse : bool
-        Start from the roadmap an earlier query in this component left (same seed and cost).
+        Start from the roadmap an earlier query in this component left (same seed and cost);
+        the component's cells are read from the store once either way.
     workers : int, optional
         Threads for reading the component from the store.
 
@@ -94,32 +96,88 @@ def plan(
     goal = checked_pose(workspace, goal, "goal")
     component = component_of(workspace, start, "start")
     same_component(workspace, component, component_of(workspace, goal, "goal"))
+    return plan_in_component(
+        workspace,
+        component,
+        start,
+        goal,
+        seed=seed,
+        time_limit=time_limit,
+        iterations=iterations,
+        cost=cost,
+        clearance_weight=clearance_weight,
+        timeout=timeout,
+        reuse=reuse,
+        workers=workers,
+    )
+
+
+def plan_in_component(
+    workspace,
+    component,
+    start,
+    goal,
+    *,
+    seed=0,
+    time_limit=1.0,
+    iterations=None,
+    cost=True,
+    clearance_weight=DEFAULT_CLEARANCE_WEIGHT,
+    timeout=60.0,
+    reuse=True,
+    workers=None,
+    last=None,
+) -> Plan:
+    """:func:`plan` for checked poses in ``component``; ``last`` is appended after ``goal``.
+
+    ``last`` (a pose joined to ``goal`` by a valid straight motion) serves the assembly-mode
+    change: the roadmap plans to the target's nearest node, then a line reaches the target
+    (paper Eq. 27).
+    """
     weight = float(clearance_weight) if cost else 0.0
     validity, roadmap = _roadmap(workspace, component, seed, weight, reuse, workers)
     search = _Search(validity, roadmap, start, goal, time_limit, iterations, timeout)
     waypoints = search.run()
+    if last is not None:
+        search.best_cost += validity.cost(goal, last)
+        waypoints = np.vstack([waypoints, np.asarray(last, np.float64)[None]])
     path, smoothed = smooth(waypoints, validity)
     return _result(validity, search, waypoints, path, smoothed)
 
 
+def component_validity(
+    workspace, component, *, cost=True, clearance_weight=DEFAULT_CLEARANCE_WEIGHT, workers=None
+) -> Validity:
+    """The :class:`Validity` of ``component`` (read from the store once, then kept)."""
+    weight = float(clearance_weight) if cost else 0.0
+    key = (workspace.location, workspace.hash, component, weight)
+    if key not in _VALIDITY:
+        _VALIDITY[key] = Validity(
+            workspace, component, clearance_weight=weight, execution=Execution(workers, False)
+        )
+    _VALIDITY.move_to_end(key)
+    while len(_VALIDITY) > _CACHE_SIZE:
+        _VALIDITY.popitem(last=False)
+    return _VALIDITY[key]
+
+
 def _roadmap(workspace, component, seed, weight, reuse, workers):
+    """The kept roadmap of (component, seed, cost), or a new one if ``reuse`` is False."""
+    validity = component_validity(workspace, component, clearance_weight=weight, workers=workers)
     key = (workspace.location, workspace.hash, component, int(seed), weight)
-    if reuse and key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key]
-    validity = Validity(
-        workspace, component, clearance_weight=weight, execution=Execution(workers, False)
-    )
-    entry = (validity, Roadmap(validity, seed=seed))
-    _CACHE[key] = entry
-    while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return entry
+    if reuse and key in _ROADMAPS:
+        _ROADMAPS.move_to_end(key)
+        return validity, _ROADMAPS[key]
+    _ROADMAPS[key] = Roadmap(validity, seed=seed)
+    while len(_ROADMAPS) > _CACHE_SIZE:
+        _ROADMAPS.popitem(last=False)
+    return validity, _ROADMAPS[key]
 
 
 def clear_roadmaps() -> None:
-    """Forget every roadmap kept for later queries."""
-    _CACHE.clear()
+    """Forget every roadmap (and component) kept for later queries."""
+    _ROADMAPS.clear()
+    _VALIDITY.clear()
 
 
 class _Search:

@@ -13,6 +13,9 @@ from sgpgrid import paper
 from sgpgrid.errors import DisconnectedError, InvalidPoseError, StageMissingError
 from sgpgrid.planning import Validity, clear_roadmaps, plan
 
+# the 21^6 grid: pointless without the JIT, so not in `make coverage`
+pytestmark = pytest.mark.slow
+
 
 def _check_path(ws, result, start, goal):
     """The path, re-checked pose by pose and between poses with the plain-numpy reference."""
@@ -87,8 +90,6 @@ def test_a_kept_roadmap_answers_the_next_query(eq17, component_poses):
 _SUBPROCESS = """
 import sys, numpy as np, sgpgrid
 
-# the 21^6 grid (or a Dask cluster): pointless without the JIT, so not in `make coverage`
-pytestmark = pytest.mark.slow
 ws = sgpgrid.open_workspace(sys.argv[1])
 start, goal = np.load(sys.argv[2])
 result = sgpgrid.plan(ws, start, goal, seed=3, iterations=600, time_limit=1e9)

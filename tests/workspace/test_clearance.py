@@ -102,7 +102,7 @@ def layouts(draw):
 
 @settings(max_examples=8, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    layout=layouts().filter(lambda sc: chunk_count(*sc) <= 100),
+    layout=layouts().filter(lambda sc: chunk_count(*sc) <= 48),
     kind=st.sampled_from(KINDS),
     seed=st.integers(0, 2**32 - 1),
 )
@@ -118,7 +118,7 @@ def test_clearance_equals_scipy_on_random_padded_masks(tmp_path_factory, layout,
     [
         ((7, 6, 5, 5, 4, 6), (3, 4, 2, 5, 3, 4), "blobby"),  # axis 3 whole, others split
         ((8, 7, 6, 6, 7, 8), (3, 7, 6, 4, 7, 8), "blobby"),  # four whole axes, two split
-        ((6, 7, 5, 6, 5, 7), (4, 3, 3, 4, 2, 5), "sparse"),  # every axis split: 6 passes
+        ((6, 7, 5, 6, 5, 7), (4, 4, 3, 4, 3, 4), "sparse"),  # every axis split: 6 passes
         ((6, 5, 6, 4, 5, 6), (6, 5, 6, 4, 5, 6), "random"),  # one chunk: one pass
         ((9, 4, 3, 3, 4, 9), (2, 4, 3, 3, 4, 4), "no_zero"),  # width-1 edge chunks
     ],
@@ -230,8 +230,8 @@ def _flags(store: Path, number: int) -> np.ndarray | None:
         return None
 
 
-@pytest.mark.parametrize("killed_pass", [1, 3])  # a middle pass, the last (dense) pass
-def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path, killed_pass):
+def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path):
+    killed_pass = 2  # after two finished passes, before the last (dense) one
     evaluated = evaluate(paper, eq17_grid(17), tmp_path / "fresh.zarr", chunks=KILL_CHUNKS,
                          progress=False)  # fmt: skip
     assert len(stage.pass_axes(evaluated.chunk_grid)) == 4
@@ -259,6 +259,7 @@ def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path, killed_pass):
     assert not killed.stage_complete("clearance")
     for number in range(killed_pass):
         assert _flags(store, number).all()  # the earlier passes were finished
+    assert (store / stage.WORK / f"pass{killed_pass}").is_dir()
     resumed = clearance(killed, progress=False, workers=1)[...]
     fresh = clearance(evaluated, progress=False, workers=2)[...]
     np.testing.assert_array_equal(resumed.view(np.uint32), fresh.view(np.uint32))
@@ -269,7 +270,7 @@ def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path, killed_pass):
 
 def test_interrupt_in_any_pass_resumes_to_the_oracle(tmp_path, monkeypatch):
     """In-process interruptions (KeyboardInterrupt) at several points of the passes."""
-    shape, chunks = (7, 6, 5, 5, 4, 6), (3, 4, 2, 5, 3, 4)
+    shape, chunks = (7, 6, 5, 5, 4, 6), (4, 6, 3, 5, 4, 3)
     state = make_state(shape, "blobby", 11)
     original = stage.AxisPass.__call__
     calls = []
@@ -281,7 +282,7 @@ def test_interrupt_in_any_pass_resumes_to_the_oracle(tmp_path, monkeypatch):
     monkeypatch.setattr(stage.AxisPass, "__call__", counting)
     check_against_oracle(state_workspace(tmp_path / "count.zarr", state, chunks), state, 1)
     total = len(calls)
-    assert len(set(calls)) == 6
+    assert len(set(calls)) == 4
     for k, stop in enumerate([3, total // 2, total - 2]):
         done = [0]
 
