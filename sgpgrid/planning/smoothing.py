@@ -6,8 +6,12 @@ cubic spline (scipy's ``CubicSpline``, one per coordinate, over the dense path's
 as the arbitrary time of the paper's figures) is laid through the two end points and ``vias``
 evenly spaced via points (9 in the paper). The spline is sampled so that no coordinate moves
 more than ``1 / samples_per_cell`` of a cell width between samples, and every sample must be
-valid (its cell in the component, legs inside their limits, det K of the component's sign).
-A spline that fails is retried with twice the via points; if none passes, the
+valid (its cell in the component, legs inside their limits, det K of the component's sign),
+and so must every step between consecutive samples, as a motion (its cell walk in the
+component).
+A spline that fails is retried with twice the via points, then as a shape-preserving
+piecewise-cubic (PCHIP, which does not overshoot its via points) through the same via
+points; if none passes, the
 piecewise-linear path (whose points are the samples the motion check validated, at least
 ``s`` per cell width) is returned instead, marked as not smoothed. An invalid path is never
 returned.
@@ -18,13 +22,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from sgpgrid.errors import NoPathFoundError
 
 STEPS_PER_CELL = 10  # paper section 4.2.1
 VIA_POINTS = 9  # paper section 4.2.2
 ATTEMPTS = 4  # 9, 18, 36, 72 via points, then the linear path
+
+
+def path_valid(validity, path: np.ndarray) -> bool:
+    """Every pose valid and every step between consecutive poses a valid motion."""
+    if not np.all(validity.is_valid_batch(path)):
+        return False
+    m = path.shape[0]
+    steps = validity.check_edges(path, np.arange(m - 1), np.arange(1, m))
+    return bool(np.all(np.isfinite(steps)))
 
 
 def linear_path(waypoints: np.ndarray, spacing: np.ndarray, steps_per_cell: float) -> np.ndarray:
@@ -76,16 +89,17 @@ def smooth(waypoints, validity, *, vias: int = VIA_POINTS, steps_per_cell: float
     per_cell = validity.samples_per_cell
     dense = linear_path(np.asarray(waypoints, np.float64), spacing, steps_per_cell)
     count = dense.shape[0]
-    for attempt in range(ATTEMPTS):
-        via = vias * 2**attempt
-        if via + 2 >= count:
-            break  # the spline would pass through every linear point: nothing left to smooth
-        knots = np.unique(np.round(np.linspace(0, count - 1, via + 2)).astype(np.int64))
-        spline = CubicSpline(knots, dense[knots], axis=0, bc_type="not-a-knot")
-        path = dense_samples(spline, count, spacing, per_cell)
-        path[0], path[-1] = dense[0], dense[-1]
-        if np.all(validity.is_valid_batch(path)):
-            return path, True
+    for kind in (CubicSpline, PchipInterpolator):
+        for attempt in range(ATTEMPTS):
+            via = vias * 2**attempt
+            if via + 2 >= count:
+                break  # the spline would pass through every linear point: nothing to smooth
+            knots = np.unique(np.round(np.linspace(0, count - 1, via + 2)).astype(np.int64))
+            spline = kind(knots, dense[knots], axis=0)
+            path = dense_samples(spline, count, spacing, per_cell)
+            path[0], path[-1] = dense[0], dense[-1]
+            if path_valid(validity, path):
+                return path, True
     # The linear path's points are the very samples the motion check validated (the same
     # ceil(s L) + 1 points per segment), so it passes; checked again all the same.
     if not np.all(validity.is_valid_batch(dense)):

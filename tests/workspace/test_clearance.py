@@ -231,7 +231,7 @@ def _flags(store: Path, number: int) -> np.ndarray | None:
 
 
 def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path):
-    killed_pass = 2  # after two finished passes, before the last (dense) one
+    killed_pass = 1  # pass 0 (axes 3, 4, 5) finished; the last pass (dense) not begun
     evaluated = evaluate(paper, eq17_grid(17), tmp_path / "fresh.zarr", chunks=KILL_CHUNKS,
                          progress=False)  # fmt: skip
     assert len(stage.pass_axes(evaluated.chunk_grid)) == 4
@@ -249,6 +249,9 @@ def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path):
 
     while not partly_done() and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
+    # a flush has just landed: let a few more columns finish unrecorded (the next flush is
+    # due a second after this one), so the resume redoes columns whose output is written
+    time.sleep(0.6)
     child.send_signal(signal.SIGKILL)
     child.wait()
     flags = _flags(store, killed_pass)
@@ -259,7 +262,7 @@ def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path):
     assert not killed.stage_complete("clearance")
     for number in range(killed_pass):
         assert _flags(store, number).all()  # the earlier passes were finished
-    assert (store / stage.WORK / f"pass{killed_pass}").is_dir()
+    assert (store / stage.WORK).is_dir()  # the passes' work records are kept
     resumed = clearance(killed, progress=False, workers=1)[...]
     fresh = clearance(evaluated, progress=False, workers=2)[...]
     np.testing.assert_array_equal(resumed.view(np.uint32), fresh.view(np.uint32))

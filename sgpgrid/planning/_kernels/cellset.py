@@ -117,3 +117,49 @@ def segment_cost(a, b, shape, sorted_cells, cell_values):
 def find_cell(sorted_cells, flat):
     """Position of ``flat`` in ``sorted_cells`` (binary search), or -1 if absent."""
     return _find(sorted_cells, flat, 0, sorted_cells.shape[0])
+
+
+@serial
+def _missing_allowed(pos, t_enter, t_exit, length, touch):
+    """A cell outside the set is allowed when the segment only touches it (a corner)."""
+    return pos >= 0 or (t_exit - t_enter) * length <= touch
+
+
+@serial
+def segment_closed_cost(a, b, shape, sorted_cells, cell_values, touch):
+    """:func:`segment_cost` over the closed union of the set's cells.
+
+    The walk lists every cell the segment touches, also those it meets only at a corner or
+    within rounding of one (ties). Here a cell outside the set is allowed when the segment
+    runs inside it for at most ``touch`` (index-space length): such a point lies on the
+    boundary of cells of the set as well. Returns inf if the segment leaves the closed union
+    (or the grid); missing cells contribute no length, so nothing is lost from the cost.
+    """
+    fs, ist = _scratch(shape.shape[0])
+    count, flat = _start(a, b, shape, fs, ist)
+    if count <= 0:
+        return np.inf
+    length = np.sqrt(np.sum((b - a) ** 2))
+    pos = _find(sorted_cells, flat, 0, sorted_cells.shape[0])
+    t_enter = 0.0
+    total = 0.0
+    for _ in range(1, count):
+        df, t = _step(a, fs, ist)
+        t = min(max(t, t_enter), 1.0)
+        if not _missing_allowed(pos, t_enter, t, length, touch):
+            return np.inf
+        if pos >= 0:
+            total += (t - t_enter) * cell_values[pos]
+        flat += df
+        # after a missing cell the window search has no anchor: search all
+        pos = (
+            _find_next(sorted_cells, flat, pos, abs(df))
+            if pos >= 0
+            else _find(sorted_cells, flat, 0, sorted_cells.shape[0])
+        )
+        t_enter = t
+    if not _missing_allowed(pos, t_enter, 1.0, length, touch):
+        return np.inf
+    if pos >= 0:
+        total += (1.0 - t_enter) * cell_values[pos]
+    return total * length

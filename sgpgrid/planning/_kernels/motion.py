@@ -7,9 +7,11 @@ component cell and another counts as in the component, as the cell walk counts e
 segment touches; without it, rounding in ``(pose - lower) / spacing`` puts points that lie
 exactly on a face or corner (dense samples of node-to-node diagonals do) on either side.
 
-A straight motion is valid when its face-connected cell walk stays in the component and the
-state rule holds at a dense sampling of the continuous segment: ``ceil(per_cell * L) + 1``
-samples, ``L`` its L-infinity length in cells (docs/model.md 9).
+A straight motion is valid when its face-connected cell walk stays in the component's closed
+cells (a walk cell the segment crosses for at most ``FACE_TOL`` may lie outside: a corner the
+segment only touches) and the state rule holds at a dense sampling of the continuous
+segment: ``ceil(per_cell * L) + 1`` samples, ``L`` its L-infinity length in cells
+(docs/model.md 9).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from numba import prange
 
 from sgpgrid._jit import parallel, serial
 from sgpgrid.model._kernels.kinematics import state_pose
-from sgpgrid.planning._kernels.cellset import find_cell, segment_cost, segment_in_set
+from sgpgrid.planning._kernels.cellset import find_cell, segment_closed_cost
 
 FACE_TOL = 1e-9  # cell widths: far above rounding of index coordinates, far below a sample step
 
@@ -108,27 +110,13 @@ def samples_valid(a, b, per_cell, spacing, base, platform, leg_min, leg_max, asp
 
 
 @serial
-def motion_valid(
-    a, b, lower, spacing, shape, cells, base, platform, leg_min, leg_max, aspect, per_cell
-):
-    """True if the segment ``a -> b`` (poses) is a valid motion in the component."""
-    ua = np.empty(lower.shape[0])
-    ub = np.empty(lower.shape[0])
-    to_index(a, lower, spacing, ua)
-    to_index(b, lower, spacing, ub)
-    if not segment_in_set(ua, ub, shape, cells):
-        return False
-    return samples_valid(a, b, per_cell, spacing, base, platform, leg_min, leg_max, aspect)
-
-
-@serial
 def motion_cost(a, b, lower, spacing, shape, cells, weights):
     """Integral of the per-cell weight along ``a -> b``, lengths in cell widths (inf: leaves)."""
     ua = np.empty(lower.shape[0])
     ub = np.empty(lower.shape[0])
     to_index(a, lower, spacing, ua)
     to_index(b, lower, spacing, ub)
-    return segment_cost(ua, ub, shape, cells, weights)
+    return segment_closed_cost(ua, ub, shape, cells, weights, FACE_TOL)
 
 
 @serial
