@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from reference import rotation
 
-from sgpgrid import Grid, Mechanism, evaluate_box
+from sgpgrid import Grid, Mechanism, evaluate_box, paper
 from sgpgrid.analysis.adaptive import AdaptiveVolume, adaptive_volume
 
-PAPER_BOUNDS = ((-3.0, 3.0), (-3.0, 3.0), (0.0, 2.0))
+PAPER_BOUNDS = paper.POSITION_BOUNDS  # Eq. 18
 CUT_BOUNDS = ((-3.0, 3.0), (-3.0, 3.0), (0.0, 1.2))  # z = 1.2 cuts the workspace (z ~ 0.1-2)
 RTOL = 1e-12
 

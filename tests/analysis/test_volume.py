@@ -5,7 +5,7 @@ import pytest
 import scipy.ndimage as ndi
 from reference import state_grid
 
-from sgpgrid import Grid, evaluate, label
+from sgpgrid import Grid, evaluate, label, paper
 from sgpgrid.analysis import (
     bounded_volume_of,
     grid_summary,
@@ -13,12 +13,8 @@ from sgpgrid.analysis import (
     volume_fixed_orientation,
 )
 
-TABLE1 = [
-    (11, 38, 33, 2.736, 2.376),
-    (21, 311, 307, 2.799, 2.763),
-    (51, 4701, 4691, 2.707776, 2.702016),
-    (101, 37651, 37637, 2.710872, 2.709864),
-]
+# the paper's Table 1 rows n = 11 ... 101: (n, cells, filtered cells, volume, filtered volume)
+TABLE1 = [(n, row[1], row[3], row[0], row[2]) for n, row in paper.TABLE1.items() if n <= 101]
 
 
 @pytest.mark.parametrize(("n", "cells", "filtered", "volume", "filtered_volume"), TABLE1)

@@ -8,16 +8,20 @@ from hypothesis import strategies as st
 from reference import det_b_finite_difference, det_k, ik, state
 
 from sgpgrid import Mechanism, aspect
+from sgpgrid import paper as pp
 from sgpgrid.errors import GridError  # noqa: F401  (import check of the public errors)
 
-P1 = pose_deg(-0.3, 1.2, 1.4, -27, 9, -9)
-P2 = pose_deg(-0.6, 0.6, 0.9, -9, -54, 0)
-PX1 = pose_deg(0.30, 0.90, 0.40, -90, -45, 45)
-PX2 = pose_deg(0.30, 0.90, 0.41, -87.6, -43.9, -47.6)
+# the paper's example poses (sgpgrid.paper holds them once; the degrees here check that copy)
+P1, P2, PX1, PX2 = (np.array(p) for p in (pp.P1, pp.P2, pp.PX1, pp.PX2))
+
+
+def test_the_paper_module_holds_the_printed_poses():
+    np.testing.assert_allclose(P1, pose_deg(-0.3, 1.2, 1.4, -27, 9, -9))
+    np.testing.assert_allclose(PX2, pose_deg(0.30, 0.90, 0.41, -87.6, -43.9, -47.6))
 
 
 def test_ik_of_px1_is_paper_eq24(paper):
-    np.testing.assert_array_equal(np.round(paper.ik(PX1), 2), [2.00, 1.21, 1.03, 1.12, 1.56, 1.17])
+    np.testing.assert_array_equal(np.round(paper.ik(PX1), 2), pp.PX1_LEGS)
 
 
 def test_px2_has_the_legs_of_px1_to_a_hundredth(paper):

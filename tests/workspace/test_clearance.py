@@ -186,8 +186,8 @@ def reference_in_box(state: np.ndarray) -> np.ndarray:
 
 
 def test_paper_workspace_clearance_equals_the_reference(paper, tmp_path):
-    ws = evaluate(paper, eq17_grid(11), tmp_path / "ws.zarr", chunks=(4, 4, 11, 6, 11, 6),
-                  progress=False)  # fmt: skip
+    chunks = (4, 4, 11, 6, 11, 6)  # 3 x 3 x 1 x 2 x 1 x 2 chunks, partial edge chunks
+    ws = evaluate(paper, eq17_grid(11), tmp_path / "ws.zarr", chunks=chunks, progress=False)
     got = clearance(ws, progress=False, workers=2)[...]
     state = ws.state[...]
     assert np.count_nonzero(state == 1) > 1000 and np.count_nonzero(state == -1) > 1000
@@ -231,12 +231,17 @@ def _flags(store: Path, number: int) -> np.ndarray | None:
 
 
 def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path):
-    killed_pass = 1  # pass 0 (axes 3, 4, 5) finished; the last pass (dense) not begun
-    evaluated = evaluate(paper, eq17_grid(17), tmp_path / "fresh.zarr", chunks=KILL_CHUNKS,
-                         progress=False)  # fmt: skip
+    """A child process runs the stage on an evaluated Eq. 17 grid (n = 17) and is killed
+    with SIGKILL inside pass 1 (pass 0, axes 3 to 5, finished; axis 0 partly flagged; the
+    last, dense pass not begun). The child only sleeps after each column of that pass, to
+    make the window reliable. The resumed result must be the uninterrupted one, bit for bit.
+    """
+    killed_pass = 1
+    fresh_store = tmp_path / "fresh.zarr"
+    evaluated = evaluate(paper, eq17_grid(17), fresh_store, chunks=KILL_CHUNKS, progress=False)
     assert len(stage.pass_axes(evaluated.chunk_grid)) == 4
     store = tmp_path / "killed.zarr"
-    shutil.copytree(tmp_path / "fresh.zarr", store)
+    shutil.copytree(fresh_store, store)
     child = subprocess.Popen(
         [sys.executable, "-c", _KILL_CHILD, str(store), str(killed_pass)],
         env={**os.environ, "NUMBA_NUM_THREADS": "1"},

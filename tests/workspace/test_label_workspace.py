@@ -5,10 +5,10 @@ import pytest
 import scipy.ndimage as ndi
 import yaml
 
-from sgpgrid import Grid, StoreError, Workspace, evaluate, label, open_workspace
+from sgpgrid import Grid, StoreError, Workspace, evaluate, label, open_workspace, paper
 from sgpgrid.app.cli import main
 
-TABLE1 = [(11, 38, 33), (21, 311, 307), (51, 4701, 4691), (101, 37651, 37637)]
+TABLE1 = [(n, row[1], row[3]) for n, row in paper.TABLE1.items() if n <= 101]  # paper Table 1
 
 
 @pytest.mark.parametrize(("n", "unfiltered", "filtered"), TABLE1)

@@ -36,20 +36,21 @@ def to_index(pose, lower, spacing, out):
 
 
 @serial
-def cell_of(u, shape):
-    """Flat C-order index of the cell holding index point ``u``, or -1 outside the grid."""
-    flat = 0
-    for i in range(shape.shape[0]):
-        k = math.floor(u[i] + 0.5)
-        if not (0 <= k < shape[i]):  # also False for NaN
-            return -1
-        flat = flat * shape[i] + k
-    return flat
+def in_grid(u, shape):
+    """Whether index point ``u`` lies in the grid's closed cells (False for NaN)."""
+    for i in range(u.shape[0]):
+        if not (-0.5 - FACE_TOL <= u[i] < shape[i] - 0.5 + FACE_TOL):
+            return False
+    return True
 
 
 @serial
-def in_closed_cells(u, shape, cells):
-    """Whether index point ``u`` lies in a closed cell of ``cells`` (to ``FACE_TOL``)."""
+def closed_cell_position(u, shape, cells):
+    """Position in ``cells`` of a closed cell holding index point ``u`` (to ``FACE_TOL``), or -1.
+
+    The cell ``floor(u + 0.5)`` first, then the cells sharing a face or corner that ``u`` lies
+    on (within ``FACE_TOL``).
+    """
     d = shape.shape[0]
     base = np.empty(d, np.int64)
     near = np.zeros(d, np.int64)  # -1 / +1: within FACE_TOL of the lower / upper face
@@ -74,9 +75,11 @@ def in_closed_cells(u, shape, cells):
                 skip = True
                 break
             flat = flat * shape[i] + k
-        if not skip and find_cell(cells, flat) >= 0:
-            return True
-    return False
+        if not skip:
+            position = find_cell(cells, flat)
+            if position >= 0:
+                return position
+    return -1
 
 
 @serial
@@ -84,10 +87,7 @@ def pose_valid(pose, lower, spacing, shape, cells, base, platform, leg_min, leg_
     """True if ``pose`` is in the component's closed cells and in its aspect (state rule)."""
     u = np.empty(lower.shape[0])
     to_index(pose, lower, spacing, u)
-    for i in range(u.shape[0]):
-        if not (-0.5 - FACE_TOL <= u[i] < shape[i] - 0.5 + FACE_TOL):  # False for NaN too
-            return False
-    if not in_closed_cells(u, shape, cells):
+    if not in_grid(u, shape) or closed_cell_position(u, shape, cells) < 0:
         return False
     return state_pose(pose, base, platform, leg_min, leg_max) == aspect
 
@@ -168,10 +168,9 @@ def poses_valid(poses, lower, spacing, shape, cells, kinematics, aspect):
 
 @serial
 def cell_values(poses, lower, spacing, shape, cells, values, out):
-    """``values`` of the component cell holding each pose (NaN if none)."""
+    """``values`` of the (closed) component cell holding each pose (NaN if none)."""
     u = np.empty(lower.shape[0])
     for p in range(poses.shape[0]):
         to_index(poses[p], lower, spacing, u)
-        flat = cell_of(u, shape)
-        pos = find_cell(cells, flat) if flat >= 0 else -1
+        pos = closed_cell_position(u, shape, cells) if in_grid(u, shape) else -1
         out[p] = values[pos] if pos >= 0 else np.nan
