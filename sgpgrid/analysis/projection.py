@@ -10,11 +10,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import zarr
 
 from sgpgrid.analysis._kernels.projection import project_block
 from sgpgrid.workspace import Execution, Workspace
 from sgpgrid.workspace.evaluation import chunk_counts
+from sgpgrid.workspace.task import ChunkTask
 
 
 @dataclass(frozen=True)
@@ -34,35 +34,19 @@ class PositionMasks:
         return int(np.count_nonzero(getattr(self, name)))
 
 
-class _ProjectChunk:
+class _ProjectChunk(ChunkTask):
     """Project one chunk onto position space (picklable: runs on threads or Dask workers)."""
 
     def __init__(self, workspace: Workspace, largest: tuple[int, int], occupied: np.ndarray):
-        self.workspace_store = workspace.store
+        super().__init__(workspace.store)
         self.largest = largest
         self.occupied = occupied  # per chunk: whether it holds a cell of either aspect
-        self._arrays = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_arrays"] = None
-        return state
-
-    def _open(self):
-        if self._arrays is None:
-            state = zarr.open_array(self.workspace_store, path="state", mode="r")
-            labels = (
-                zarr.open_array(self.workspace_store, path="labels", mode="r")
-                if any(self.largest)
-                else None
-            )
-            self._arrays = state, labels
-        return self._arrays
 
     def __call__(self, index):
         if not self.occupied[index]:
             return None  # no cell of either aspect: nothing to project
-        state, labels_array = self._open()
+        state = self.array("state")
+        labels_array = self.array("labels") if any(self.largest) else None
         block = np.ascontiguousarray(state.blocks[index])
         positions = block.shape[:3]
         orientations = int(np.prod(block.shape[3:], dtype=np.int64))

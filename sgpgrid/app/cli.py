@@ -175,20 +175,28 @@ def _dispatch(args) -> int:
     return 0
 
 
+def _poses(args, names) -> dict:
+    """The poses given on the command line (degrees), in radians, by option name."""
+    from sgpgrid.app.config import pose_from_degrees
+
+    return {
+        name: pose_from_degrees(list(value), f"--{name}", "command line")
+        for name in names
+        if (value := getattr(args, name)) is not None
+    }
+
+
 def _plan(args, options) -> int:
     """``sgpgrid plan``: the config's query, overridden by the command line."""
     from dataclasses import replace
 
     from sgpgrid.app import runner
-    from sgpgrid.app.config import PlanConfig, load_config, pose_from_degrees
+    from sgpgrid.app.config import PlanConfig, load_config
 
     config = load_config(args.config)
     settings = config.plan or PlanConfig()
     changes = {"cost": False} if args.no_cost else {}
-    for name in ("start", "goal"):
-        value = getattr(args, name)
-        if value is not None:
-            changes[name] = pose_from_degrees(list(value), f"--{name}", "command line")
+    changes.update(_poses(args, ("start", "goal")))
     if args.seed is not None:
         changes["seed"] = args.seed
     if args.time_limit is not None:
@@ -206,15 +214,10 @@ def _plan(args, options) -> int:
 def _assembly(args, options) -> int:
     """``sgpgrid assembly``: the config's (or the command line's) assembly-mode change."""
     from sgpgrid.app import runner
-    from sgpgrid.app.config import load_config, pose_from_degrees
+    from sgpgrid.app.config import load_config
 
     config = load_config(args.config)
-    poses = {
-        name: pose_from_degrees(list(value), f"--{name}", "command line")
-        for name in ("pose", "target")
-        if (value := getattr(args, name)) is not None
-    }
-    files = runner.assembly_config(config, **options, **poses)
+    files = runner.assembly_config(config, **options, **_poses(args, ("pose", "target")))
     print(f"assembly-mode change of {config.name!r} in {config.output}:")
     for path in files:
         print(f"  {path}")

@@ -11,11 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import zarr
 
 from sgpgrid.errors import StageMissingError
 from sgpgrid.workspace import Execution, Workspace
 from sgpgrid.workspace.chunking import chunk_slices
+from sgpgrid.workspace.task import ChunkTask
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,21 +105,21 @@ def _touches(workspace: Workspace, chunk, lo, hi) -> bool:
     return all(s.start <= h and s.stop > l for s, l, h in zip(slices, lo, hi, strict=True))
 
 
-class _GatherChunk:
+class _GatherChunk(ChunkTask):
     """The component's cells (global flat indices) and clearance in one chunk (picklable)."""
 
     def __init__(self, workspace: Workspace, component: int):
-        self.store = workspace.store
+        super().__init__(workspace.store)
         self.component = component
         self.shape = workspace.grid.shape
         self.chunks = workspace.chunks
 
     def __call__(self, index):
-        labels = zarr.open_array(self.store, path="labels", mode="r").blocks[index]
+        labels = self.array("labels").blocks[index]
         local = np.flatnonzero(labels.reshape(-1) == self.component)
         if local.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.float32)
-        clearance = zarr.open_array(self.store, path="clearance", mode="r").blocks[index]
+        clearance = self.array("clearance").blocks[index]
         slices = chunk_slices(index, self.chunks, self.shape)
         coords = np.unravel_index(local, labels.shape)
         origin = [s.start for s in slices]

@@ -36,6 +36,7 @@ from sgpgrid.workspace.evaluation import chunk_counts
 from sgpgrid.workspace.executor import Execution
 from sgpgrid.workspace.stage import run_pending, set_stage
 from sgpgrid.workspace.store import Workspace
+from sgpgrid.workspace.task import ChunkTask
 
 STAGE = "clearance"
 ARRAY = "clearance"
@@ -103,7 +104,7 @@ def _pass_name(number: int) -> str:
     return f"clearance_pass{number}"
 
 
-class AxisPass:
+class AxisPass(ChunkTask):
     """One pass (along ``axes``) over one column of chunks (picklable).
 
     A pass's axes are either every axis that chunks hold whole (its columns are single
@@ -112,7 +113,7 @@ class AxisPass:
     """
 
     def __init__(self, workspace: Workspace, axes, number: int, occupied, *, last: bool):
-        self.store = workspace.store
+        super().__init__(workspace.store)
         self.axes = tuple(axes)
         self.number = number
         self.occupied = occupied
@@ -124,19 +125,6 @@ class AxisPass:
         if self.split is not None:
             grid[self.split] = 1
         self.column_grid = tuple(grid)
-        self._arrays = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_arrays"] = None
-        return state
-
-    def _open(self):
-        if self._arrays is None:
-            state = zarr.open_array(self.store, path="state", mode="r")
-            target = zarr.open_array(self.store, path=ARRAY, mode="r+") if self.last else None
-            self._arrays = state, target
-        return self._arrays
 
     def _key(self, number: int, chunk) -> str:
         return f"{WORK}/pass{number}/{flat_chunk(chunk, self.chunk_grid)}"
@@ -152,7 +140,8 @@ class AxisPass:
         chunks = self._chunks(tuple(int(i) for i in column))
         if not any(self.occupied[c] for c in chunks):
             return 0  # every cell of the column is state 0: clearance 0 (the fill value)
-        state_array, target = self._open()
+        state_array = self.array("state")
+        target = self.array(ARRAY, "r+") if self.last else None
         axis = self.split if self.split is not None else 0
         blocks = [np.ascontiguousarray(state_array.blocks[c]) for c in chunks]
         state = _gather(blocks, axis)

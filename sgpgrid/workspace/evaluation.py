@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import zarr
 
 from sgpgrid.model import Mechanism
 from sgpgrid.workspace._kernels.evaluate import evaluate_block
@@ -16,6 +15,7 @@ from sgpgrid.workspace.executor import Execution
 from sgpgrid.workspace.grid import Grid
 from sgpgrid.workspace.stage import run_pending
 from sgpgrid.workspace.store import Workspace
+from sgpgrid.workspace.task import ChunkTask
 
 STAGE = "evaluate"
 # The figures recorded per chunk: cells of each aspect, nodes whose legs were inside the
@@ -78,30 +78,23 @@ def evaluate_box(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = 
     return out6.reshape(box_shape), int(evaluated), False
 
 
-class EvaluateChunk:
+class EvaluateChunk(ChunkTask):
     """The per-chunk task of stage 1: picklable, so it runs on threads or Dask workers."""
 
     def __init__(self, workspace: Workspace, skip: bool = True):
-        self.store = workspace.store
+        super().__init__(workspace.store)
         self.mechanism = workspace.mechanism
         self.grid = workspace.grid
         self.skip = skip
-        self._state = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_state"] = None
-        return state
 
     def __call__(self, index):
-        if self._state is None:
-            self._state = zarr.open_array(self.store, path="state", mode="r+")
-        slices = chunk_slices(index, self._state.chunks, self.grid.shape)
+        state = self.array("state", "r+")
+        slices = chunk_slices(index, state.chunks, self.grid.shape)
         block, evaluated, skipped = evaluate_box(self.mechanism, self.grid, slices, skip=self.skip)
         positive = int(np.count_nonzero(block == 1))
         negative = int(np.count_nonzero(block == -1))
         if positive or negative:  # all-zero chunks are never written (fill value 0)
-            self._state.blocks[index] = block
+            state.blocks[index] = block
         return np.array([positive, negative, evaluated, int(skipped)], dtype=np.int64)
 
 
