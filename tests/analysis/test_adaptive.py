@@ -136,8 +136,6 @@ def test_depth_zero_is_the_uniform_grid_exactly(mech):
 
 
 @pytest.mark.slow
-@pytest.mark.slow
-@pytest.mark.slow
 @pytest.mark.parametrize(
     ("region", "leg_bounds", "bounds"),
     [
@@ -164,6 +162,7 @@ def test_levels_match_direct_evaluation(mech, region, leg_bounds, bounds):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("aspect", [1, -1])
 def test_both_aspects_at_a_tilted_orientation_match_direct_evaluation(mech, aspect):
     # at beta = 1 rad both aspects lie in the box, face to face across a singular surface
@@ -183,6 +182,7 @@ def test_both_aspects_at_a_tilted_orientation_match_direct_evaluation(mech, aspe
     assert result.volume == pytest.approx(v_fine, rel=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("n", "depth"), [(11, 3), (21, 2)])
 def test_interval_brackets_the_uniform_grid_of_the_finest_cells(mech, n, depth):
     count, v_fine, axes = fine_volume(mech, n, depth, "cells")

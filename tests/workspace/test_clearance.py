@@ -230,6 +230,7 @@ def _flags(store: Path, number: int) -> np.ndarray | None:
         return None
 
 
+@pytest.mark.slow  # a subprocess evaluating n = 17: minutes without the JIT
 def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path):
     """A child process runs the stage on an evaluated Eq. 17 grid (n = 17) and is killed
     with SIGKILL inside pass 1 (pass 0, axes 3 to 5, finished; axis 0 partly flagged; the
