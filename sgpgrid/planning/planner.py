@@ -33,6 +33,7 @@ MAX_BATCH = 4096
 _ROADMAPS: OrderedDict = OrderedDict()  # (store, hash, component, seed, weight) -> Roadmap
 _VALIDITY: OrderedDict = OrderedDict()  # (store, hash, component, weight) -> Validity
 _CACHE_SIZE = 4
+ROADMAP_GROUP = "roadmap"
 
 
 def plan(
@@ -47,6 +48,7 @@ def plan(
     clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
     timeout: float = 60.0,
     reuse: bool = True,
+    save_roadmap: bool = False,
     workers: int | None = None,
 ) -> Plan:
     """Plan a smooth singularity-free path from ``start`` to ``goal``.
@@ -72,7 +74,10 @@ def plan(
         Seconds after which the search for a first path gives up.
     reuse : bool
         Start from the roadmap an earlier query in this component left (same seed and cost);
-        the component's cells are read from the store once either way.
+        the component's cells are read from the store once either way. A roadmap saved in
+        the store (``save_roadmap``) is taken up too, by any process.
+    save_roadmap : bool
+        Keep the roadmap in the store (``roadmap/``) after the query, for later processes.
     workers : int, optional
         Threads for reading the component from the store.
 
@@ -96,7 +101,7 @@ def plan(
     goal = checked_pose(workspace, goal, "goal")
     component = component_of(workspace, start, "start")
     same_component(workspace, component, component_of(workspace, goal, "goal"))
-    return plan_in_component(
+    result = plan_in_component(
         workspace,
         component,
         start,
@@ -110,6 +115,9 @@ def plan(
         reuse=reuse,
         workers=workers,
     )
+    if save_roadmap:
+        save_roadmap_to_store(workspace, component, seed, float(clearance_weight) if cost else 0.0)
+    return result
 
 
 def plan_in_component(
@@ -168,10 +176,41 @@ def _roadmap(workspace, component, seed, weight, reuse, workers):
     if reuse and key in _ROADMAPS:
         _ROADMAPS.move_to_end(key)
         return validity, _ROADMAPS[key]
-    _ROADMAPS[key] = Roadmap(validity, seed=seed)
+    stored = (
+        load_roadmap_from_store(workspace, validity, component, seed, weight) if reuse else None
+    )
+    _ROADMAPS[key] = stored or Roadmap(validity, seed=seed)
     while len(_ROADMAPS) > _CACHE_SIZE:
         _ROADMAPS.popitem(last=False)
     return validity, _ROADMAPS[key]
+
+
+def _roadmap_key(component, seed, weight) -> str:
+    return f"{ROADMAP_GROUP}/component{component}_seed{int(seed)}_weight{weight:g}"
+
+
+def save_roadmap_to_store(workspace, component, seed, weight) -> None:
+    """Write the kept roadmap of (component, seed, weight) under ``roadmap/`` in the store."""
+    key = (workspace.location, workspace.hash, component, int(seed), float(weight))
+    arrays, scalars = _ROADMAPS[key].state()
+    group = workspace.group.require_group(_roadmap_key(component, seed, weight))
+    group.attrs["roadmap"] = {}  # incomplete until the arrays are in
+    for field, values in arrays.items():
+        group.create_array(field, data=values, overwrite=True)
+    group.attrs["roadmap"] = scalars | {"hash": workspace.hash}  # written last: marks it whole
+
+
+def load_roadmap_from_store(workspace, validity, component, seed, weight):
+    """The roadmap saved under ``roadmap/`` for (component, seed, weight), or None."""
+    name = _roadmap_key(component, seed, weight)
+    if name not in workspace.group:
+        return None
+    group = workspace.group[name]
+    scalars = dict(group.attrs).get("roadmap")
+    if not scalars or scalars.get("hash") != workspace.hash:
+        return None  # never finished writing, or another definition's
+    fields = ("positions", "tried", "first", "second", "costs")
+    return Roadmap.restore(validity, {f: group[f][...] for f in fields}, scalars)
 
 
 def clear_roadmaps() -> None:

@@ -48,6 +48,7 @@ class Roadmap:
         self.nodes = np.zeros((0, 6))
         self.coords = np.zeros((0, 6))
         self._positions: set[int] = set()
+        self.positions = np.zeros(0, np.int64)  # the component cell of each node, in order
         self._tried: set[int] = set()  # edge keys already checked
         self.first = np.zeros(0, np.int64)
         self.second = np.zeros(0, np.int64)
@@ -79,6 +80,7 @@ class Roadmap:
         if not fresh:
             return 0
         start = len(self)
+        self.positions = np.concatenate([self.positions, np.array(fresh, np.int64)])
         poses = self.space.cell_poses(np.array(fresh, np.int64))
         self.nodes = np.vstack([self.nodes, poses])
         self.coords = np.vstack([self.coords, self.space.to_index(poses)])
@@ -154,3 +156,36 @@ class Roadmap:
         while path[-1] != s:
             path.append(int(predecessors[path[-1]]))
         return float(distances[g]), path[::-1]
+
+    def state(self) -> tuple[dict, dict]:
+        """The roadmap as arrays and JSON-ready scalars (see :meth:`restore`)."""
+        arrays = {
+            "positions": self.positions,
+            "tried": np.array(sorted(self._tried), np.int64),
+            "first": self.first,
+            "second": self.second,
+            "costs": self.costs,
+        }
+        return arrays, {
+            "seed": self.seed,
+            "samples": self.samples,
+            "rng": self.rng.bit_generator.state,
+        }
+
+    @classmethod
+    def restore(cls, space, arrays: dict, scalars: dict) -> Roadmap:
+        """A roadmap from :meth:`state`'s output (its nodes recomputed from the positions)."""
+        roadmap = cls(space, seed=scalars["seed"])
+        roadmap.rng.bit_generator.state = scalars["rng"]
+        roadmap.samples = int(scalars["samples"])
+        roadmap.positions = np.asarray(arrays["positions"], np.int64)
+        roadmap._positions = set(roadmap.positions.tolist())
+        roadmap._tried = set(np.asarray(arrays["tried"], np.int64).tolist())
+        roadmap.first = np.asarray(arrays["first"], np.int64)
+        roadmap.second = np.asarray(arrays["second"], np.int64)
+        roadmap.costs = np.asarray(arrays["costs"], np.float64)
+        if roadmap.positions.size:
+            roadmap.nodes = space.cell_poses(roadmap.positions)
+            roadmap.coords = space.to_index(roadmap.nodes)
+            roadmap._tree = cKDTree(roadmap.coords)
+        return roadmap

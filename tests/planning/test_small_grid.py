@@ -95,9 +95,7 @@ def test_the_ompl_adapter_plans_with_the_same_checks(largest):
         if validity.motion_valid(p, q)
         and np.linalg.norm(validity.to_index(p) - validity.to_index(q)) > 1
     )
-    setup = ompl.setup_for(
-        validity, planner="PRM", seed=1, cost_threshold=ompl.FIRST_SOLUTION
-    )
+    setup = ompl.setup_for(validity, planner="PRM", seed=1, cost_threshold=ompl.FIRST_SOLUTION)
     result = ompl.solve(setup, a, b, 5.0)
     assert result["solved"] and result["exact"]
     path = result["path"]
@@ -105,3 +103,20 @@ def test_the_ompl_adapter_plans_with_the_same_checks(largest):
     assert result["cost"] == pytest.approx(
         sum(validity.cost(p, q) for p, q in zip(path[:-1], path[1:], strict=True))
     )
+
+
+def test_a_saved_roadmap_serves_the_next_process(small, largest):
+    from sgpgrid.planning import clear_roadmaps
+
+    _, poses = largest
+    clear_roadmaps()
+    plan(small, poses[0], poses[-1], seed=8, iterations=96, reuse=False, save_roadmap=True)
+    from sgpgrid.planning.planner import _ROADMAPS
+
+    (saved,) = [r for key, r in _ROADMAPS.items() if key[3] == 8]
+    clear_roadmaps()  # as a new process would start
+    again = plan(small, poses[1], poses[-2], seed=8, time_limit=0)
+    (loaded,) = [r for key, r in _ROADMAPS.items() if key[3] == 8]
+    np.testing.assert_array_equal(loaded.positions[: len(saved)], saved.positions)
+    np.testing.assert_array_equal(loaded.costs[: saved.edges], saved.costs)
+    assert again.iterations == 0 or len(loaded) >= len(saved)
