@@ -236,12 +236,18 @@ class _Search:
         return self.roadmap.samples - self.samples_before
 
     def run(self) -> np.ndarray:
-        """Search until the budget; return the best waypoints (start, nodes, goal)."""
+        """Search until the budget; return the best waypoints (start, nodes, goal).
+
+        First paths: the direct motion, else the cell-graph guide, else roadmap batches.
+        """
         self.started = time.perf_counter()
         direct = self.validity.cost(self.start, self.goal)  # paper Algorithm 1: Path(N0, N1)
         self._offer(direct, [0, 1] if np.isfinite(direct) else None, n=0)
         start_edges, goal_edges = {}, {}
         guided = False
+        if self.best_nodes is None and not len(self.roadmap):
+            guided = True  # an empty roadmap: the cell graph gives a first path fastest
+            self._guide()
         batch = 0 if len(self.roadmap) else FIRST_BATCH
         while not self._done() and not self._exhausted():
             if batch:
