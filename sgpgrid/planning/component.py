@@ -30,7 +30,7 @@ class ComponentCells:
         +1 or -1: the sign of det K throughout the component.
     cells : int64 (N,)
         Flat C-order indices of the component's cells, ascending.
-    clearance : float64 (N,)
+    clearance : float32 (N,)
         Each cell's distance, in cell widths, to the nearest cell outside the component.
     shape : int64 (d,)
         The grid's shape.
@@ -74,15 +74,19 @@ def load_component(workspace: Workspace, component: int, execution: Execution | 
     task = _GatherChunk(workspace, component)
     execution = execution or Execution(progress=False)
     parts = dict(execution.map(task, chunks, f"component {component}"))
-    cells = np.concatenate([parts[c][0] for c in chunks]) if chunks else np.zeros(0, np.int64)
-    values = np.concatenate([parts[c][1] for c in chunks]) if chunks else np.zeros(0)
+    empty = (np.zeros(0, np.int64), np.zeros(0, np.float32))
+    cells = np.concatenate([parts.get(c, empty)[0] for c in chunks] or [empty[0]])
+    values = np.concatenate([parts.get(c, empty)[1] for c in chunks] or [empty[1]])
+    del parts  # memory: a component of a 41^6 grid has 24 M cells
     order = np.argsort(cells, kind="stable")
+    cells, values = cells[order], values[order]
+    del order
     grid = workspace.grid
     return ComponentCells(
         id=int(component),
         aspect=int(table.aspect[row]),
-        cells=np.ascontiguousarray(cells[order]),
-        clearance=np.ascontiguousarray(values[order], dtype=np.float64),
+        cells=np.ascontiguousarray(cells),
+        clearance=np.ascontiguousarray(values, dtype=np.float32),  # as stored
         shape=np.asarray(grid.shape, np.int64),
         lower=np.asarray(grid.lower, np.float64),
         spacing=np.asarray(grid.spacing, np.float64),

@@ -31,7 +31,7 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
         ends.append(find_cell(c.cells, np.int64(flat)))
     if min(ends) < 0:
         return None
-    out = np.empty(c.cells.size, np.int64)
+    out = np.empty(c.cells.size, np.int32)
     n = np.int64(c.cells.size)
     blocked: list[int] = []
     for _ in range(ATTEMPTS):

@@ -65,7 +65,10 @@ class Validity:
         self._kinematics = (m.base, m.platform, m.leg_min, m.leg_max)
         c = self.component
         self._geometry = (c.lower, c.spacing, c.shape, c.cells)
-        self.weights = 1.0 + self.clearance_weight / np.maximum(c.clearance, 1.0)
+        # float32, like the clearance: a 41^6 component has 24 M cells
+        self.weights = (1.0 + self.clearance_weight / np.maximum(c.clearance, 1.0)).astype(
+            np.float32
+        )
         self.lower = np.asarray(self.grid.lower)
         self.upper = np.asarray(self.grid.upper)
 

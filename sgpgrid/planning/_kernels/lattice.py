@@ -88,8 +88,8 @@ def lattice_path(cells, shape, start, goal, weight, blocked, out):
     strides = np.ones(d, np.int64)
     for i in range(d - 2, -1, -1):
         strides[i] = strides[i + 1] * shape[i + 1]
-    g = np.full(n, -1, np.int64)
-    parent = np.full(n, -1, np.int64)
+    g = np.full(n, -1, np.int32)  # int32: a component of a 41^6 grid has 24 M cells
+    parent = np.full(n, -1, np.int32)
     capacity = min(2 * d * n + 1, MAX_HEAP)
     heap_key = np.empty(capacity, np.int64)
     heap_item = np.empty(capacity, np.int64)
