@@ -21,7 +21,6 @@ import argparse
 import csv
 import datetime
 import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -31,12 +30,15 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
+from benchmarks.bench_adaptive import machine  # the machine line of the adaptive table
+
 RESULTS = Path(__file__).resolve().parent / "results"
 SAME_POSE = 1e-6  # two poses closer than this (max norm, angles mod 2 pi) are one solution
 SOLVED = 1e-9  # a multi-start result is a solution if every leg is within this
 # a fresh process, empty cache: the true compile time of the kernels one DK call needs
 COMPILE_CODE = """
 import time
+from benchmarks.bench_adaptive import machine  # the same machine line as the adaptive table
 from sgpgrid import Mechanism, paper
 m = Mechanism.paper()
 legs = m.ik(paper.PX1)
@@ -45,23 +47,6 @@ t = time.perf_counter()
 direct_kinematics(m.base, m.platform, legs)
 print(time.perf_counter() - t)
 """
-
-
-def machine() -> str:
-    import numba
-
-    cpu = next(
-        (
-            line.split(":", 1)[1].strip()
-            for line in Path("/proc/cpuinfo").read_text().splitlines()
-            if line.startswith("model name")
-        ),
-        platform.processor() or "unknown CPU",
-    )
-    return (
-        f"{cpu}, {os.cpu_count()} cores, {numba.config.NUMBA_NUM_THREADS} Numba thread(s); "
-        f"Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}"
-    )
 
 
 def random_poses(rng, n: int) -> np.ndarray:

@@ -48,7 +48,7 @@ def test_the_papers_p1_to_p2(eq17):
     result = plan(eq17, paper.P1, paper.P2, time_limit=0.3)
     assert result.aspect == 1
     _check_path(eq17, result, np.array(paper.P1), np.array(paper.P2))
-    assert result.first_path_seconds <= result.seconds
+    assert result.first_path_iteration <= result.best_iteration <= result.iterations
     assert result.history[0][2] >= result.cost  # anytime: the best cost only falls
 
 
