@@ -2,7 +2,8 @@
 
 Every row is measured in a fresh process (peak RSS is that process's own) and printed beside
 the paper's figure and time with the ratio. Tables: evaluate, label, table1, table2,
-pathgrid, adaptive. ``--max-cells`` and ``--max-n`` bound the sizes (default: all rows).
+pathgrid, adaptive, plan, clearance, dk, assembly. ``--max-cells`` and ``--max-n`` bound the sizes
+(default: all rows).
 """
 
 from __future__ import annotations
@@ -21,7 +22,10 @@ from sgpgrid import paper
 
 RESULTS = Path(__file__).resolve().parent / "results"
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
-TABLES = ("evaluate", "label", "table1", "table2", "pathgrid", "adaptive")
+TABLES = (
+    "evaluate", "label", "table1", "table2", "pathgrid", "adaptive", "plan", "clearance", "dk",
+    "assembly",
+)  # fmt: skip
 
 
 def write_table(name: str, title: str, header: list[str], rows: list[list], notes: str = ""):
@@ -328,9 +332,32 @@ def bench_pathgrid(args):
     )
 
 
+def _script(name: str, *arguments: str) -> None:
+    """Run ``benchmarks/bench_NAME.py`` (it writes its own tables under results/)."""
+    script = Path(__file__).resolve().parent / f"bench_{name}.py"
+    subprocess.run([sys.executable, str(script), *arguments], check=True)
+
+
 def bench_adaptive(args):
-    script = Path(__file__).resolve().parent / "bench_adaptive.py"
-    subprocess.run([sys.executable, str(script)], check=True)
+    _script("adaptive")
+
+
+def bench_plan(args):
+    large = 41**6 > args.max_cells or 41 > args.max_n
+    _script("plan", *(["--no-41"] if large else []))
+
+
+def bench_clearance(args):
+    n = 41 if 41**6 <= args.max_cells and 41 <= args.max_n else 21
+    _script("clearance", "--max-n", str(n))
+
+
+def bench_dk(args):
+    _script("dk")
+
+
+def bench_assembly(args):
+    subprocess.run([sys.executable, "-m", "benchmarks.bench_assembly"], check=True)
 
 
 def main(argv=None) -> int:
