@@ -1,8 +1,9 @@
 """Clearance benchmark: the out-of-core exact EDT stage against scipy's in-memory EDT.
 
-Run as ``python benchmarks/bench_clearance.py`` or ``python -m benchmarks --tables
-clearance``. Prints a markdown table and writes ``benchmarks/results/clearance.md`` and
-``clearance.csv``. Measured, each in a fresh process (peak RSS from ``wait4``):
+Run as ``python benchmarks/bench_clearance.py [--max-n 21]`` (about 7 min) or with the other
+tables, ``python -m benchmarks --tables plan,clearance``. Prints a markdown table and writes
+``benchmarks/results/clearance.md`` and ``clearance.csv``. Measured, each in a fresh process
+(peak RSS from ``wait4``):
 
 * the ``clearance`` stage (``sgpgrid.workspace.clearance``) on the Eq. 17 grids n = 21 and
   41, after a warm-up on a 5^6 grid in the same process (Numba cache load, reported apart);

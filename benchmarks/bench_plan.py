@@ -1,9 +1,13 @@
 """Planning benchmark: sgpgrid's ``plan`` against the paper and OMPL's planners.
 
-Run as ``python benchmarks/bench_plan.py`` or ``python -m benchmarks --tables plan``. Prints
-markdown and writes ``benchmarks/results/plan.md`` and ``plan.csv`` (one CSV section per
-table, each led by its header row). Measured, each heavy part in a fresh process (peak RSS
-from ``wait4``), after a warm-up query that loads every planning kernel (timed apart):
+Run as ``python benchmarks/bench_plan.py`` (about 20 min) or with the other tables,
+``python -m benchmarks --tables plan,clearance``. Options: ``--pairs`` (100 per aspect),
+``--ompl-pairs`` (30: the first ones), ``--no-41``, ``--keep DIR`` (keep the stores and the raw
+figures, ``plan_raw.json``), ``--from-raw FILE`` (tabulate those again). Prints markdown and
+writes ``benchmarks/results/plan.md`` and ``plan.csv`` (one CSV section per table, each led by
+its header row). Measured, each heavy part in a fresh process (peak RSS from ``wait4``), after
+warm-up queries that load every planning kernel (timed apart; the compile time with an empty
+Numba cache is measured in a process of its own):
 
 1. The paper's p1 -> p2 on the Eq. 17 grid, n = 21: first path (``time_limit=0``, median of
    seeds 0-4) and one 10 s run (seed 0: when its best cost was first reached within 1 %, the
@@ -11,8 +15,9 @@ from ``wait4``), after a warm-up query that loads every planning kernel (timed a
 2. Random start/goal pairs at the centres of uniformly drawn cells of the largest positive
    and negative components (fixed seed, only ``Validity.is_valid`` ones): success rate,
    median and 95th-percentile first-path time (``reuse=False``, seed = pair index) and the
-   cost at 0.1 s and 1 s budgets; then the same pairs through the OMPL adapter (PRM, PRMstar,
-   RRTConnect) with the same validity checker, motion validator and cost.
+   cost at 0.1 s and 1 s budgets; then the first pairs through the OMPL adapter (PRM, PRMstar,
+   RRTConnect; LazyPRMstar is not in OMPL 2.0.1's bindings) with the same validity checker,
+   motion validator and cost: first solution (capped at 2 s) and the same budgets.
 3. The Eq. 17 grid at n = 41: build time (evaluate + label + clearance), p1 -> p2 first path
    and with a 1 s budget, and the peak RSS of the query process.
 
@@ -527,24 +532,11 @@ def pair_rows(out: dict, aspect: int) -> list[list]:
 
 
 def ratio_rows(out: dict, aspect: int) -> list[list]:
-    """Ours against OMPL PRM (first-path time) and PRM* / PRM (cost at equal budget)."""
+    """Ours against each OMPL planner (first-path time; the target is PRM's) and PRM* / PRM
+    (cost at equal budget)."""
     ours = out[f"ours{aspect}"]["records"]
-    rows = []
-    prm = out[f"PRM{aspect}"]["records"]
-    n = len(prm)
-    ours_t = [r["0.0"]["first_path_seconds"] for r in ours[:n] if _ok(r["0.0"])]
-    prm_t = [r["first"]["first_solution_seconds"] for r in prm if _ok(r["first"])]
-    if ours_t and prm_t:
-        ratio = np.median(prm_t) / np.median(ours_t)
-        capped = prm_t + [OMPL_FIRST_CAP] * (n - len(prm_t))
-        lower = np.median(capped) / np.median(ours_t)
-        rows.append([
-            ASPECTS[aspect],
-            f"OMPL PRM median first-solution time / ours, same {n} pairs: over PRM's solved "
-            f"pairs ({len(prm_t)}); with its unsolved ones counted as {OMPL_FIRST_CAP:g} s",
-            f"{_times(ratio)}; {_times(lower)}", ">= 10x",
-            "met" if ratio >= 10 else ("met counting unsolved" if lower >= 10 else "NOT met"),
-        ])  # fmt: skip
+    rows = [_first_ratio_row(out, aspect, planner) for planner in OMPL_PLANNERS]
+    rows = [row for row in rows if row]
     for planner in ("PRMstar", "PRM"):
         theirs = out[f"{planner}{aspect}"]["records"]
         for budget in BUDGETS:
@@ -564,6 +556,28 @@ def ratio_rows(out: dict, aspect: int) -> list[list]:
                 ("met" if median <= 1 else "NOT met") if planner == "PRMstar" else "-",
             ])  # fmt: skip
     return rows
+
+
+def _first_ratio_row(out: dict, aspect: int, planner: str):
+    """OMPL's median first-solution time over ours on the same pairs, or None."""
+    theirs = out[f"{planner}{aspect}"]["records"]
+    n = len(theirs)
+    ours = [r["0.0"] for r in out[f"ours{aspect}"]["records"][:n]]
+    ours_t = [r["first_path_seconds"] for r in ours if _ok(r)]
+    their_t = [r["first"]["first_solution_seconds"] for r in theirs if _ok(r["first"])]
+    if not their_t or not ours_t:
+        return None
+    ratio = np.median(their_t) / np.median(ours_t)
+    lower = np.median(their_t + [OMPL_FIRST_CAP] * (n - len(their_t))) / np.median(ours_t)
+    target = planner == "PRM"
+    verdict = "met" if ratio >= 10 else ("met counting unsolved" if lower >= 10 else "NOT met")
+    return [
+        ASPECTS[aspect],
+        f"OMPL {planner} median first-solution time / ours, same {n} pairs: over its solved "
+        f"pairs ({len(their_t)}); with its unsolved ones counted as {OMPL_FIRST_CAP:g} s",
+        f"{_times(ratio)}; {_times(lower)}", ">= 10x" if target else "-",
+        verdict if target else "-",
+    ]  # fmt: skip
 
 
 def problems(out: dict) -> list[str]:
