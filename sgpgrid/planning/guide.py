@@ -16,7 +16,8 @@ from sgpgrid.planning._kernels.cellset import find_cell
 from sgpgrid.planning._kernels.lattice import lattice_path
 
 HEURISTIC_WEIGHT = 3  # weighted A*: far fewer cells expanded; the shortcuts straighten it
-ATTEMPTS = 16  # lattice searches, each blocking the step that failed the last one
+ATTEMPTS = 64  # lattice searches, each blocking the step that failed the last one (16 left a
+# pair of the 21^6 grid to roadmap sampling: 8.8 s; 64 find it in 3.2 s)
 
 
 def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
