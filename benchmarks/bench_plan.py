@@ -34,7 +34,6 @@ import json
 import math
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -47,7 +46,7 @@ import numpy as np
 if __package__ in (None, ""):  # run as a script: make `benchmarks` importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from benchmarks.measure import machine  # noqa: E402
+from benchmarks.measure import machine, run_command  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -63,37 +62,9 @@ LONG_BUDGET = 10.0
 
 # -- running a task in a fresh process ------------------------------------------------------------
 def run_child(module: str, task: str, args: dict, *, timeout=None, env=None) -> dict:
-    """``python -m MODULE --task TASK ARGS`` in a child; its stdout's last line is JSON.
-
-    Like :func:`benchmarks.measure.run_task` (which runs ``benchmarks.tasks`` only): adds
-    ``peak_rss_mb`` (the child's own, from ``wait4``) and ``wall_seconds``; on timeout
-    returns ``{"timeout": seconds}``. The child's stdout goes to a file, not a pipe: a result
-    larger than the pipe's buffer would block the child while this process waits for it.
-    """
+    """``python -m MODULE --task TASK ARGS`` in a child (:func:`benchmarks.measure.run_command`)."""
     command = [sys.executable, "-m", module, "--task", task, json.dumps(args)]
-    start = time.perf_counter()
-    with tempfile.TemporaryFile("w+") as stdout:
-        child = subprocess.Popen(
-            command, stdout=stdout, text=True, env={**os.environ, **(env or {})}, cwd=ROOT
-        )
-        deadline = None if timeout is None else start + timeout
-        while True:
-            pid, status, usage = os.wait4(child.pid, os.WNOHANG)
-            if pid:
-                break
-            if deadline is not None and time.perf_counter() > deadline:
-                child.send_signal(signal.SIGKILL)
-                os.wait4(child.pid, 0)
-                return {"timeout": timeout}
-            time.sleep(0.05)
-        stdout.seek(0)
-        output = stdout.read()
-    if os.waitstatus_to_exitcode(status) != 0:
-        raise RuntimeError(f"task {task} {args} failed:\n{output}")
-    result = json.loads(output.strip().splitlines()[-1])
-    result["peak_rss_mb"] = round(usage.ru_maxrss / 1024, 1)
-    result["wall_seconds"] = round(time.perf_counter() - start, 3)
-    return result
+    return run_command(command, timeout=timeout, env=env)
 
 
 def task_main(tasks: dict, argv) -> int:

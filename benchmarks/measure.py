@@ -8,38 +8,47 @@ import platform
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 
 def run_task(task: str, args: dict, *, timeout: float | None = None, env=None) -> dict:
-    """``python -m benchmarks.tasks TASK ARGS`` in a child; its stdout's last line is JSON.
-
-    Returns the task's result plus ``peak_rss_mb`` (the child's own peak, from wait4) and
-    ``wall_seconds``; on timeout, ``{"timeout": seconds}``.
-    """
+    """``python -m benchmarks.tasks TASK ARGS`` in a child; see :func:`run_command`."""
     command = [sys.executable, "-m", "benchmarks.tasks", task, json.dumps(args)]
+    return run_command(command, timeout=timeout, env=env)
+
+
+def run_command(command: list[str], *, timeout: float | None = None, env=None) -> dict:
+    """Run ``command`` in a child whose stdout's last line is JSON; return that result.
+
+    Adds ``peak_rss_mb`` (the child's own peak, from wait4) and ``wall_seconds``; on timeout,
+    returns ``{"timeout": seconds}``. The child's stdout goes to a file, not a pipe: output
+    larger than the pipe's buffer would block the child while this process waits for it.
+    """
     start = time.perf_counter()
-    child = subprocess.Popen(
-        command,
-        stdout=subprocess.PIPE,
-        text=True,
-        env={**os.environ, **(env or {})},
-        cwd=Path(__file__).resolve().parent.parent,
-    )
-    deadline = None if timeout is None else start + timeout
-    while True:
-        pid, status, usage = os.wait4(child.pid, os.WNOHANG)
-        if pid:
-            break
-        if deadline is not None and time.perf_counter() > deadline:
-            child.send_signal(signal.SIGKILL)
-            os.wait4(child.pid, 0)
-            return {"timeout": timeout}
-        time.sleep(0.05)
-    output = child.stdout.read()
+    with tempfile.TemporaryFile("w+") as stdout:
+        child = subprocess.Popen(
+            command,
+            stdout=stdout,
+            text=True,
+            env={**os.environ, **(env or {})},
+            cwd=Path(__file__).resolve().parent.parent,
+        )
+        deadline = None if timeout is None else start + timeout
+        while True:
+            pid, status, usage = os.wait4(child.pid, os.WNOHANG)
+            if pid:
+                break
+            if deadline is not None and time.perf_counter() > deadline:
+                child.send_signal(signal.SIGKILL)
+                os.wait4(child.pid, 0)
+                return {"timeout": timeout}
+            time.sleep(0.05)
+        stdout.seek(0)
+        output = stdout.read()
     if os.waitstatus_to_exitcode(status) != 0:
-        raise RuntimeError(f"benchmark task {task} {args} failed:\n{output}")
+        raise RuntimeError(f"benchmark command {command[2:]} failed:\n{output}")
     result = json.loads(output.strip().splitlines()[-1])
     result["peak_rss_mb"] = round(usage.ru_maxrss / 1024, 1)
     result["wall_seconds"] = round(time.perf_counter() - start, 3)
