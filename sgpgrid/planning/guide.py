@@ -2,7 +2,8 @@
 
 Uniformly sampled roadmaps find narrow passages slowly (a pair of the 21^6 grid needed 155 k
 samples), but a component is face-connected by construction, so a lattice path between the
-start's and the goal's cells always exists. It is found by a jitted A*; then, from each
+start's and the goal's cells always exists. It is found by a jitted A* whose every step is
+a valid motion between cell nodes (checked as the search relaxes it); then, from each
 waypoint, the farthest cell of the lattice path that a valid straight motion reaches becomes
 the next waypoint (exponential then binary search, every motion checked by the space's
 motion validator). The waypoints are cells of the component: the roadmap takes them as nodes.
@@ -16,8 +17,8 @@ from sgpgrid.planning._kernels.cellset import find_cell
 from sgpgrid.planning._kernels.lattice import lattice_path
 
 HEURISTIC_WEIGHT = 3  # weighted A*: far fewer cells expanded; the shortcuts straighten it
-ATTEMPTS = 64  # lattice searches, each blocking the step that failed the last one (16 left a
-# pair of the 21^6 grid to roadmap sampling: 8.8 s; 64 find it in 3.2 s)
+ATTEMPTS = 4  # lattice searches, each blocking the step that failed the last one: a safety
+# net only, since the search checks its steps (unchecked, one pair of the 21^6 grid needed 17)
 
 
 def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
@@ -35,9 +36,12 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
     out = np.empty(c.cells.size, np.int32)
     n = np.int64(c.cells.size)
     blocked: list[int] = []
+    rule = space.state_rule
     for _ in range(ATTEMPTS):
         keys = np.array(sorted(blocked), np.int64)
-        length = lattice_path(c.cells, c.shape, ends[0], ends[1], HEURISTIC_WEIGHT, keys, out)
+        length = lattice_path(
+            c.cells, c.shape, ends[0], ends[1], HEURISTIC_WEIGHT, keys, out, *rule
+        )
         if length < 0:
             return None
         chain = np.vstack([start[None], space.cell_poses(out[:length]), goal[None]])

@@ -19,6 +19,7 @@ from collections import OrderedDict
 import numpy as np
 
 from sgpgrid.errors import NoPathFoundError
+from sgpgrid.planning._kernels.cellset import find_cell
 from sgpgrid.planning.checks import checked_pose, component_of, same_component
 from sgpgrid.planning.component import require_planning_stages
 from sgpgrid.planning.guide import guide_waypoints
@@ -30,6 +31,8 @@ from sgpgrid.workspace import Execution, Workspace
 
 FIRST_BATCH = 32
 MAX_BATCH = 4096
+MIN_BATCH = 8  # near the deadline batches shrink to fit the time left, down to this
+BUDGET_MARGIN = 1.5  # a sample costs more as the roadmap grows (k ~ log n, larger trees)
 _ROADMAPS: OrderedDict = OrderedDict()  # (store, hash, component, seed, weight) -> Roadmap
 _VALIDITY: OrderedDict = OrderedDict()  # (store, hash, component, weight) -> Validity
 _CACHE_SIZE = 4
@@ -99,8 +102,9 @@ def plan(
     require_planning_stages(workspace)
     start = checked_pose(workspace, start, "start")
     goal = checked_pose(workspace, goal, "goal")
-    component = component_of(workspace, start, "start")
-    same_component(workspace, component, component_of(workspace, goal, "goal"))
+    component = _kept_component_of(workspace, start) or component_of(workspace, start, "start")
+    goal_component = _kept_component_of(workspace, goal) or component_of(workspace, goal, "goal")
+    same_component(workspace, component, goal_component)
     result = plan_in_component(
         workspace,
         component,
@@ -169,6 +173,22 @@ def component_validity(
     return _VALIDITY[key]
 
 
+def _kept_component_of(workspace, pose) -> int | None:
+    """The id of a kept component holding ``pose``'s cell in the pose's aspect, else None.
+
+    Saves reading (and decoding) a labels chunk per query (30 ms on the 21^6 grid) when
+    the query lies in a component an earlier query read.
+    """
+    aspect = int(workspace.mechanism.state(pose))
+    flat = int(np.ravel_multi_index(workspace.grid.nearest_node(pose), workspace.grid.shape))
+    for (location, definition, component, _), validity in reversed(_VALIDITY.items()):
+        if (location, definition) == (workspace.location, workspace.hash):
+            cells = validity.component.cells
+            if validity.aspect == aspect and find_cell(cells, np.int64(flat)) >= 0:
+                return component
+    return None
+
+
 def _roadmap(workspace, component, seed, weight, reuse, workers):
     """The kept roadmap of (component, seed, cost), or a new one if ``reuse`` is False."""
     validity = component_validity(workspace, component, clearance_weight=weight, workers=workers)
@@ -230,6 +250,7 @@ class _Search:
         self.best_cost, self.best_nodes = math.inf, None
         self.first_seconds = self.first_iteration = self.best_iteration = None
         self.samples_before = roadmap.samples
+        self._per_sample = None  # seconds per sample of the last batch (grow + connect + path)
 
     @property
     def samples(self) -> int:
@@ -250,17 +271,22 @@ class _Search:
             self._guide()
         batch = 0 if len(self.roadmap) else FIRST_BATCH
         while not self._done() and not self._exhausted():
+            began, drawn = time.perf_counter(), self.samples
+            batch = self._fit_budget(batch)
+            if batch < 0:
+                break  # the next batch would overrun the budget
             if batch:
                 self.roadmap.grow(batch)
-                batch = min(2 * batch, MAX_BATCH)
             self.roadmap.query_edges(self.start, start_edges)
             self.roadmap.query_edges(self.goal, goal_edges)
             cost, nodes = self.roadmap.shortest(start_edges, goal_edges, direct)
             self._offer(cost, nodes, n=len(self.roadmap))
+            if self.samples > drawn:
+                self._per_sample = (time.perf_counter() - began) / (self.samples - drawn)
             if self.best_nodes is None and not guided:
                 guided = True  # the first batch did not connect: a narrow passage, likely
                 self._guide()
-            batch = batch or FIRST_BATCH
+            batch = min(2 * batch, MAX_BATCH) if batch else FIRST_BATCH
         self.seconds = time.perf_counter() - self.started
         if self.best_nodes is None:
             raise NoPathFoundError(
@@ -303,6 +329,20 @@ class _Search:
             self.first_seconds, self.first_iteration = elapsed, self.samples
         self.best_cost, self.best_nodes, self.best_iteration = cost, poses, self.samples
         self.history.append((elapsed, self.samples, cost))
+
+    def _fit_budget(self, batch: int) -> int:
+        """``batch``, cut to the iterations left and to what the time left allows at the last
+        batch's seconds per sample; -1 if not even a small batch fits in the time left."""
+        if self.iterations is not None:
+            batch = min(batch, self.iterations - self.samples)
+        if batch == 0 or self._per_sample is None:
+            return batch
+        limit = self.timeout if self.best_nodes is None else self.time_limit
+        left = limit - (time.perf_counter() - self.started)
+        fits = int(left / (BUDGET_MARGIN * self._per_sample))
+        if fits < min(batch, MIN_BATCH):
+            return -1
+        return min(batch, fits)
 
     def _done(self) -> bool:
         elapsed = time.perf_counter() - self.started

@@ -76,6 +76,13 @@ class Validity:
     def aspect(self) -> int:
         return self.component.aspect
 
+    @property
+    def state_rule(self) -> tuple:
+        """``(lower, spacing, kinematics, aspect, samples_per_cell)``: the arguments of the
+        continuous check for kernels (kinematics is ``(base, platform, leg_min, leg_max)``)."""
+        c = self.component
+        return c.lower, c.spacing, self._kinematics, self.aspect, self.samples_per_cell
+
     # -- states ------------------------------------------------------------------------------
     def is_valid(self, pose) -> bool:
         """Whether ``pose`` (6 values, radians) lies in the component and in its aspect."""

@@ -21,12 +21,22 @@ def _corridor(eq17):
     for _ in range(50):
         a, b = rng.integers(0, cells.size, 2)
         out = np.empty(cells.size, np.int64)
-        n = lattice_path(cells, validity.component.shape, a, b, 1, np.zeros(0, np.int64), out)
+        n = lattice_path(
+            cells,
+            validity.component.shape,
+            a,
+            b,
+            1,
+            np.zeros(0, np.int64),
+            out,
+            *validity.state_rule,
+        )
         if n < 25:
             continue
         poses = validity.cell_poses(out[:n])
-        if all(validity.motion_valid(p, q) for p, q in zip(poses[:-1], poses[1:], strict=True)):
-            return cells[out[:n]], poses
+        # the search takes only valid steps between cell nodes
+        assert all(validity.motion_valid(p, q) for p, q in zip(poses[:-1], poses[1:], strict=True))
+        return cells[out[:n]], poses
     raise AssertionError("no usable corridor found")
 
 

@@ -79,6 +79,14 @@ def test_more_budget_never_costs_more(eq17, component_poses):
     assert longer.first_path_iteration == first.first_path_iteration
 
 
+@pytest.mark.parametrize("budget", [1, 33, 100, 2000])
+def test_the_iteration_budget_is_met_exactly(eq17, component_poses, budget):
+    _, poses = component_poses[1]
+    result = plan(eq17, poses[2], poses[3], seed=2, iterations=budget, time_limit=1e9, reuse=False)
+    assert result.iterations <= budget
+    assert result.iterations == budget
+
+
 def test_a_kept_roadmap_answers_the_next_query(eq17, component_poses):
     _, poses = component_poses[1]
     clear_roadmaps()

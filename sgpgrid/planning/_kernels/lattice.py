@@ -5,8 +5,15 @@ Cells are positions in the component's sorted flat indices; the neighbours of a 
 heuristic is ``weight`` times the L1 distance in cells: with ``weight = 1`` it is admissible
 and the path is a shortest lattice path; a larger weight expands far fewer cells and finds a
 path at most ``weight`` times longer (the caller shortcuts it anyway). Steps listed in
-``blocked`` (keys ``low * n + high`` of two positions, sorted) are never taken. Written once
-for any number of dimensions.
+``blocked`` (keys ``low * n + high`` of two positions, sorted) are never taken.
+
+Steps are checked as they are relaxed: with ``per_cell >= 0`` a step is taken only if the
+straight motion between the two cell nodes satisfies the state rule at ``ceil(per_cell) + 1``
+samples (:func:`motion.samples_valid`; its cell walk is the two cells, both in the
+component). Two face neighbours of one component may still be split by a thin singular
+sheet between their nodes; without the check the search returns such steps and the caller
+had to block them one search at a time (17 searches for one pair of the 21^6 grid). Written
+once for any number of dimensions.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ import numpy as np
 
 from sgpgrid._jit import serial
 from sgpgrid.planning._kernels.cellset import find_cell
+from sgpgrid.planning._kernels.motion import samples_valid
 
 MAX_HEAP = 8_000_000  # open-list entries (128 MB): bounds memory on large components
 
@@ -69,6 +77,45 @@ def _pop(heap_key, heap_item, size):
 
 
 @serial
+def _expand(
+    pos,
+    g,
+    cells,
+    shape,
+    strides,
+    goal_coords,
+    weight,
+    blocked,
+    here,
+    scratch,
+    heap_key,
+    heap_item,
+    size,
+):
+    """Push every step from the closed cell ``pos`` to a face neighbour not yet closed; the
+    new heap size, or -1 if the heap is full."""
+    n, d = cells.shape[0], shape.shape[0]
+    flat = cells[pos]
+    _coords(flat, shape, here)
+    for axis in range(d):
+        for direction in (2 * axis, 2 * axis + 1):
+            step = 2 * (direction % 2) - 1
+            k = here[axis] + step
+            if k < 0 or k >= shape[axis]:
+                continue
+            other = find_cell(cells, flat + step * strides[axis])
+            if other < 0 or g[other] >= 0:
+                continue
+            if blocked.shape[0] and _is_blocked(blocked, pos, other, n):
+                continue
+            if size == heap_key.shape[0]:
+                return -1
+            key = g[pos] + 1 + weight * _l1(cells[other], goal_coords, shape, scratch)
+            size = _push(heap_key, heap_item, size, key, (other * n + pos) * 2 * d + direction)
+    return size
+
+
+@serial
 def _is_blocked(blocked, a, b, n):
     key = min(a, b) * n + max(a, b)
     i = np.searchsorted(blocked, key)
@@ -76,52 +123,86 @@ def _is_blocked(blocked, a, b, n):
 
 
 @serial
-def lattice_path(cells, shape, start, goal, weight, blocked, out):
+def _step_valid(here, axis, step, lower, spacing, kinematics, aspect, per_cell, a, b):
+    """The state rule along the motion from the node ``here`` to its neighbour on ``axis``."""
+    for i in range(here.shape[0]):
+        a[i] = lower[i] + here[i] * spacing[i]  # as Validity.cell_poses computes nodes
+        b[i] = a[i]
+    b[axis] = lower[axis] + (here[axis] + step) * spacing[axis]
+    base, platform, leg_min, leg_max = kinematics
+    return samples_valid(a, b, per_cell, spacing, base, platform, leg_min, leg_max, aspect)
+
+
+@serial
+def lattice_path(
+    cells, shape, start, goal, weight, blocked, out, lower, spacing, kinematics, aspect, per_cell
+):
     """Shortest face-connected path of cell positions ``start -> goal``; its length, or -1 if
     none (-2 if the open list outgrew :data:`MAX_HEAP` entries).
 
     ``cells`` are the component's sorted flat indices, ``start``/``goal`` positions in it;
-    ``out`` (length ``cells.size``) receives the positions from start to goal.
+    ``out`` (length ``cells.size``) receives the positions from start to goal. ``lower``,
+    ``spacing``, ``kinematics`` (base, platform, leg_min, leg_max) and ``aspect`` give the
+    state rule each step is checked against at ``per_cell`` samples per cell width (no check
+    if ``per_cell < 0``).
+
+    Lazy (as lazy weighted A*): the open list holds steps, and a step is checked only when it
+    is popped, i.e. once per cell closed instead of once per neighbour seen.
     """
     n = cells.shape[0]
     d = shape.shape[0]
     strides = np.ones(d, np.int64)
     for i in range(d - 2, -1, -1):
         strides[i] = strides[i + 1] * shape[i + 1]
-    g = np.full(n, -1, np.int32)  # int32: a component of a 41^6 grid has 24 M cells
+    g = np.full(n, -1, np.int32)  # int32: a component of a 41^6 grid has 24 M cells; -1 open
     parent = np.full(n, -1, np.int32)
     capacity = min(2 * d * n + 1, MAX_HEAP)
     heap_key = np.empty(capacity, np.int64)
-    heap_item = np.empty(capacity, np.int64)
+    heap_item = np.empty(capacity, np.int64)  # (target * n + source) * 2 d + direction
     goal_coords = np.empty(d, np.int64)
     here = np.empty(d, np.int64)
     scratch = np.empty(d, np.int64)
+    pose_a = np.empty(d)
+    pose_b = np.empty(d)
     _coords(cells[goal], shape, goal_coords)
     g[start] = 0
-    size = _push(
-        heap_key, heap_item, 0, weight * _l1(cells[start], goal_coords, shape, scratch), start
-    )
-    while size > 0:
-        pos, size = _pop(heap_key, heap_item, size)
-        if pos == goal:
+    size = 0
+    pos = start
+    while pos != goal:
+        size = _expand(
+            pos,
+            g,
+            cells,
+            shape,
+            strides,
+            goal_coords,
+            weight,
+            blocked,
+            here,
+            scratch,
+            heap_key,
+            heap_item,
+            size,
+        )
+        if size < 0:
+            return -2  # the open list outgrew its bound: give up (the caller samples)
+        pos = -1
+        while size > 0 and pos < 0:
+            item, size = _pop(heap_key, heap_item, size)
+            direction = item % (2 * d)
+            source = (item // (2 * d)) % n
+            target = item // (2 * d) // n
+            if g[target] >= 0:
+                continue  # closed already, by a cheaper step
+            _coords(cells[source], shape, here)
+            axis, step = direction // 2, 2 * (direction % 2) - 1
+            if per_cell >= 0 and not _step_valid(
+                here, axis, step, lower, spacing, kinematics, aspect, per_cell, pose_a, pose_b
+            ):
+                continue
+            g[target], parent[target], pos = g[source] + 1, source, target
+        if pos < 0:
             break
-        flat = cells[pos]
-        _coords(flat, shape, here)
-        for axis in range(d):
-            for step in (-1, 1):
-                k = here[axis] + step
-                if k < 0 or k >= shape[axis]:
-                    continue
-                other = find_cell(cells, flat + step * strides[axis])
-                if other < 0 or (g[other] >= 0 and g[other] <= g[pos] + 1):
-                    continue
-                if blocked.shape[0] and _is_blocked(blocked, pos, other, n):
-                    continue
-                g[other], parent[other] = g[pos] + 1, pos
-                if size == capacity:
-                    return -2  # the open list outgrew its bound: give up (the caller samples)
-                key = g[other] + weight * _l1(cells[other], goal_coords, shape, scratch)
-                size = _push(heap_key, heap_item, size, key, other)
     if g[goal] < 0:
         return -1
     length = g[goal] + 1
