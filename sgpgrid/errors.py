@@ -11,8 +11,24 @@ class ConfigError(SgpgridError, ValueError):
     """A malformed or invalid configuration (names the file, the key and what is wrong)."""
 
 
+class InputError(SgpgridError, ValueError):
+    """A malformed argument to the API: a wrong shape, NaN or inf, a value out of range."""
+
+
+class MechanismError(InputError):
+    """A degenerate mechanism: repeated legs, coincident or collinear anchors, bad limits."""
+
+
 class StoreError(SgpgridError):
     """A workspace store that is missing, incomplete or inconsistent."""
+
+
+class StoreLockedError(StoreError):
+    """Another process is writing the store (the message names the process, host and time)."""
+
+
+class StoreDamagedError(StoreError):
+    """Chunks or records of a store are missing or corrupt (names the array and chunk)."""
 
 
 class ConfigMismatchError(StoreError):
