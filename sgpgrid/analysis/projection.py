@@ -13,6 +13,7 @@ import numpy as np
 
 from sgpgrid.analysis._kernels.projection import project_block
 from sgpgrid.workspace import Execution, Workspace
+from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.evaluation import chunk_counts
 from sgpgrid.workspace.task import ChunkTask
 
@@ -47,11 +48,11 @@ class _ProjectChunk(ChunkTask):
             return None  # no cell of either aspect: nothing to project
         state = self.array("state")
         labels_array = self.array("labels") if any(self.largest) else None
-        block = np.ascontiguousarray(state.blocks[index])
+        block = np.ascontiguousarray(read_block(state, index, expected=True))
         positions = block.shape[:3]
         orientations = int(np.prod(block.shape[3:], dtype=np.int64))
         labels = (
-            np.ascontiguousarray(labels_array.blocks[index]).reshape(-1)
+            np.ascontiguousarray(read_block(labels_array, index, expected=True)).reshape(-1)
             if labels_array is not None
             else np.zeros(1, np.int32)
         )

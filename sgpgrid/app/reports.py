@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from sgpgrid.analysis import PositionMasks, bounded_volume_of, grid_summary, position_masks
-from sgpgrid.workspace import Execution, Workspace
+from sgpgrid.workspace import Execution, Workspace, writer_lock
+from sgpgrid.workspace.codecs import RECORD_CONFIG, record_codec
 
 _PROJECTION = "projection"
 
@@ -88,9 +89,16 @@ def _save_projection(workspace: Workspace, masks: PositionMasks) -> None:
     stack = np.stack(
         [masks.positive, masks.negative, masks.largest_positive, masks.largest_negative]
     ).astype(np.uint8)
-    workspace.group.create_array(
-        _PROJECTION, shape=stack.shape, chunks=stack.shape, dtype="uint8", overwrite=True
-    )[...] = stack
+    with writer_lock(workspace.store):
+        workspace.group.create_array(
+            _PROJECTION,
+            shape=stack.shape,
+            chunks=stack.shape,
+            dtype="uint8",
+            compressors=record_codec(),
+            config=RECORD_CONFIG,
+            overwrite=True,
+        )[...] = stack
 
 
 def load_projection(workspace: Workspace, execution: Execution) -> PositionMasks:

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sgpgrid.errors import StageMissingError
+from sgpgrid.errors import StageMissingError, StoreDamagedError
 from sgpgrid.workspace import Execution, Workspace
+from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.chunking import chunk_slices
 from sgpgrid.workspace.task import ChunkTask
 
@@ -78,6 +79,12 @@ def load_component(workspace: Workspace, component: int, execution: Execution | 
     cells = np.concatenate([parts.get(c, empty)[0] for c in chunks] or [empty[0]])
     values = np.concatenate([parts.get(c, empty)[1] for c in chunks] or [empty[1]])
     del parts  # memory: a component of a 41^6 grid has 24 M cells
+    if cells.size != int(table.cells[row]):
+        raise StoreDamagedError(
+            f"{workspace.location}: component {component} has {int(table.cells[row])} cells in "
+            f"the component table but {cells.size} in the labels; the store is damaged: "
+            f"`sgpgrid verify {workspace.location}` lists the damage"
+        )
     order = np.argsort(cells, kind="stable")
     cells, values = cells[order], values[order]
     del order
@@ -119,11 +126,11 @@ class _GatherChunk(ChunkTask):
         self.chunks = workspace.chunks
 
     def __call__(self, index):
-        labels = self.array("labels").blocks[index]
+        labels = read_block(self.array("labels"), index)
         local = np.flatnonzero(labels.reshape(-1) == self.component)
         if local.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.float32)
-        clearance = self.array("clearance").blocks[index]
+        clearance = read_block(self.array("clearance"), index, expected=True)
         slices = chunk_slices(index, self.chunks, self.shape)
         coords = np.unravel_index(local, labels.shape)
         origin = [s.start for s in slices]

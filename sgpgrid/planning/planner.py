@@ -27,7 +27,8 @@ from sgpgrid.planning.result import Plan
 from sgpgrid.planning.roadmap import Roadmap
 from sgpgrid.planning.smoothing import smooth
 from sgpgrid.planning.validity import DEFAULT_CLEARANCE_WEIGHT, Validity
-from sgpgrid.workspace import Execution, Workspace
+from sgpgrid.workspace import Execution, Workspace, writer_lock
+from sgpgrid.workspace.codecs import RECORD_CONFIG, record_codec
 
 FIRST_BATCH = 32
 MAX_BATCH = 4096
@@ -213,11 +214,18 @@ def save_roadmap_to_store(workspace, component, seed, weight) -> None:
     """Write the kept roadmap of (component, seed, weight) under ``roadmap/`` in the store."""
     key = (workspace.location, workspace.hash, component, int(seed), float(weight))
     arrays, scalars = _ROADMAPS[key].state()
-    group = workspace.group.require_group(_roadmap_key(component, seed, weight))
-    group.attrs["roadmap"] = {}  # incomplete until the arrays are in
-    for field, values in arrays.items():
-        group.create_array(field, data=values, overwrite=True)
-    group.attrs["roadmap"] = scalars | {"hash": workspace.hash}  # written last: marks it whole
+    with writer_lock(workspace.store):
+        group = workspace.group.require_group(_roadmap_key(component, seed, weight))
+        group.attrs["roadmap"] = {}  # incomplete until the arrays are in
+        for field, values in arrays.items():
+            group.create_array(
+                field,
+                data=values,
+                compressors=record_codec(),
+                config=RECORD_CONFIG,
+                overwrite=True,
+            )
+        group.attrs["roadmap"] = scalars | {"hash": workspace.hash}  # last: marks it whole
 
 
 def load_roadmap_from_store(workspace, validity, component, seed, weight):

@@ -16,6 +16,7 @@ from sgpgrid.workspace.labelling import (
     label_store,
     label_workspace,
 )
+from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.pipeline import build_workspace
 from sgpgrid.workspace.store import Workspace, open_workspace
 
@@ -36,4 +37,5 @@ __all__ = [
     "label_workspace",
     "map_chunks",
     "open_workspace",
+    "writer_lock",
 ]

@@ -18,6 +18,8 @@ import numpy as np
 import zarr
 
 from sgpgrid.errors import StoreError
+from sgpgrid.workspace.blocks import read_whole
+from sgpgrid.workspace.codecs import RECORD_CONFIG, record_codec
 
 PREFIX = "checkpoint"
 LEGACY_PREFIX = "progress"  # sgpgrid 0.1
@@ -62,7 +64,7 @@ class Checkpoint:
         self.flush_seconds = flush_seconds
         self.key = checkpoint_key(group, stage)
         self._flags = _open_or_create(group, self.key, tuple(chunk_grid), "uint8")
-        self._done = np.asarray(self._flags[...], dtype=bool)
+        self._done = np.asarray(read_whole(self._flags), dtype=bool)
         self._data_array = None
         self._data = np.zeros(tuple(chunk_grid) + (len(self.fields),), dtype=np.int64)
         if self.fields:
@@ -72,7 +74,7 @@ class Checkpoint:
                 self._data_array.attrs["fields"] = list(self.fields)
             elif tuple(stored) != self.fields:
                 raise StoreError(f"checkpoint {self.key!r} records {stored}, not {self.fields}")
-            self._data = np.asarray(self._data_array[...], dtype=np.int64)
+            self._data = np.asarray(read_whole(self._data_array), dtype=np.int64)
         self._last_flush = time.monotonic()
         self._dirty = False
 
@@ -124,7 +126,13 @@ def _open_or_create(group: zarr.Group, key: str, shape: tuple[int, ...], dtype: 
             raise StoreError(f"checkpoint {key!r} has shape {array.shape}, expected {shape}")
         return array
     return group.create_array(
-        key, shape=shape, chunks=shape, dtype=dtype, fill_value=0, compressors=None
+        key,
+        shape=shape,
+        chunks=shape,
+        dtype=dtype,
+        fill_value=0,
+        compressors=record_codec(),
+        config=RECORD_CONFIG,
     )
 
 

@@ -28,12 +28,14 @@ import zarr
 
 from sgpgrid.workspace import keyvalue
 from sgpgrid.workspace._kernels import edt as _k
+from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.checkpoint import Checkpoint, remove_checkpoint
 from sgpgrid.workspace.chunking import flat_chunk
 from sgpgrid.workspace.codecs import label_codec
 from sgpgrid.workspace.edt import transform_axis
 from sgpgrid.workspace.evaluation import chunk_counts
 from sgpgrid.workspace.executor import Execution
+from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.stage import run_pending, set_stage
 from sgpgrid.workspace.store import Workspace
 from sgpgrid.workspace.task import ChunkTask
@@ -59,12 +61,16 @@ def clearance(workspace: Workspace, *, workers=None, progress=True, client=None)
         float32, grid-shaped: distance in cell widths (0 for state-0 cells).
     """
     workspace.require_complete("evaluate", "run `sgpgrid evaluate` first")
-    if workspace.stage_complete(STAGE):
-        return workspace.group[ARRAY]
+    with writer_lock(workspace.store, client=client):
+        if not workspace.stage_complete(STAGE):
+            _clearance_passes(workspace, Execution(workers, progress, client))
+    return workspace.group[ARRAY]
+
+
+def _clearance_passes(workspace: Workspace, execution: Execution) -> None:
     start = time.perf_counter()
     counts = chunk_counts(workspace)
     occupied = (counts.figures("positive") + counts.figures("negative")) > 0
-    execution = Execution(workers, progress, client)
     passes = pass_axes(workspace.chunk_grid)
     workspace.grid_array(ARRAY, np.float32, codec=label_codec())
     for number, axes in enumerate(passes):
@@ -88,7 +94,6 @@ def clearance(workspace: Workspace, *, workers=None, progress=True, client=None)
     keyvalue.delete_prefix(workspace.store, WORK)
     for number in range(len(passes)):
         remove_checkpoint(workspace.group, _pass_name(number))
-    return workspace.group[ARRAY]
 
 
 def pass_axes(chunk_grid) -> list[tuple[int, ...]]:
@@ -143,7 +148,10 @@ class AxisPass(ChunkTask):
         state_array = self.array("state")
         target = self.array(ARRAY, "r+") if self.last else None
         axis = self.split if self.split is not None else 0
-        blocks = [np.ascontiguousarray(state_array.blocks[c]) for c in chunks]
+        blocks = [
+            np.ascontiguousarray(read_block(state_array, c, expected=bool(self.occupied[c])))
+            for c in chunks
+        ]
         state = _gather(blocks, axis)
         out = np.zeros(state.shape, np.float32)
         first = self.number == 0

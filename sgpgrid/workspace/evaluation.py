@@ -13,8 +13,9 @@ from sgpgrid.workspace.checkpoint import Checkpoint
 from sgpgrid.workspace.chunking import chunk_slices
 from sgpgrid.workspace.executor import Execution
 from sgpgrid.workspace.grid import Grid
+from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.stage import run_pending
-from sgpgrid.workspace.store import Workspace
+from sgpgrid.workspace.store import Workspace, as_store
 from sgpgrid.workspace.task import ChunkTask
 
 STAGE = "evaluate"
@@ -139,27 +140,37 @@ def evaluate(
     Workspace
         The store; ``.state`` is the int8 array.
     """
-    workspace = Workspace.create(path, mechanism, grid, chunks, config=config)
-    if workspace.stage_complete(STAGE):
-        return workspace
-    workspace.grid_array("state", np.int8)
-    checkpoint = workspace.checkpoint(STAGE, COUNT_FIELDS)
-    start = time.perf_counter()
-    run_pending(
-        checkpoint, EvaluateChunk(workspace, skip=skip), Execution(workers, progress, client), STAGE
-    )
-    totals = checkpoint.totals()
-    workspace.set_stage(
-        STAGE,
-        complete=True,
-        positive=totals["positive"],
-        negative=totals["negative"],
-        nodes_in_leg_limits=totals["evaluated"],
-        chunks_skipped=totals["skipped"],
-        chunks=int(checkpoint.done.size),
-        seconds_last_run=round(time.perf_counter() - start, 3),
-    )
+    with writer_lock(as_store(path)[0], client=client):
+        workspace = Workspace.create(path, mechanism, grid, chunks, config=config)
+        if workspace.stage_complete(STAGE):
+            return workspace
+        workspace.grid_array("state", np.int8)
+        checkpoint = workspace.checkpoint(STAGE, COUNT_FIELDS)
+        start = time.perf_counter()
+        task = EvaluateChunk(workspace, skip=skip)
+        run_pending(checkpoint, task, Execution(workers, progress, client), STAGE)
+        totals = checkpoint.totals()
+        workspace.set_stage(
+            STAGE,
+            complete=True,
+            positive=totals["positive"],
+            negative=totals["negative"],
+            nodes_in_leg_limits=totals["evaluated"],
+            chunks_skipped=totals["skipped"],
+            chunks=int(checkpoint.done.size),
+            seconds_last_run=round(time.perf_counter() - start, 3),
+        )
     return workspace
+
+
+def occupied_chunks(group, chunk_grid) -> np.ndarray | None:
+    """Per chunk, whether the evaluation recorded a cell of either aspect in it: exactly
+    the chunks of ``state``, ``labels`` and ``clearance`` that hold data (None if the group
+    has no evaluation record, as for :func:`~sgpgrid.workspace.labelling.label_array`)."""
+    if f"checkpoint/{STAGE}_data" not in group and f"progress/{STAGE}_data" not in group:
+        return None
+    counts = Checkpoint(group, STAGE, chunk_grid, fields=COUNT_FIELDS)
+    return (counts.figures("positive") + counts.figures("negative")) > 0
 
 
 def chunk_counts(workspace: Workspace) -> Checkpoint:

@@ -47,6 +47,16 @@ def set_bytes(store: Store, key: str, data: bytes) -> None:
         _run(store.set(key, buffer))
 
 
+def exists(store: Store, key: str) -> bool:
+    """Whether ``key`` is in the store."""
+    return bool(_run(store.exists(key)))
+
+
+def delete(store: Store, key: str) -> None:
+    """Delete ``key`` (nothing happens if it is absent)."""
+    _run(store.delete(key))
+
+
 def delete_prefix(store: Store, prefix: str) -> None:
     """Delete every key under ``prefix/``."""
     _run(store.delete_dir(prefix))

@@ -28,6 +28,7 @@ import zarr
 from sgpgrid.errors import StoreError
 from sgpgrid.workspace import keyvalue
 from sgpgrid.workspace._kernels import unionfind as uf
+from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.checkpoint import Checkpoint, checkpoint_key, remove_checkpoint
 from sgpgrid.workspace.chunking import all_chunks, flat_chunk
 from sgpgrid.workspace.chunking import chunk_grid as _chunk_grid
@@ -148,14 +149,16 @@ _NO_FACE = (np.zeros(0, np.int32), np.zeros(0, np.int32))
 class LocalTask:
     """Label one chunk; record its statistics and the nonzero cells of its faces."""
 
-    def __init__(self, group: zarr.Group, state: zarr.Array):
+    def __init__(self, group: zarr.Group, state: zarr.Array, occupied=None):
         self.records = Records(group, state.ndim)
         self.state = state
+        self.occupied = occupied  # per chunk, from the evaluation's record (None: unknown)
         self.grid = chunk_grid(state)
         self.grid_strides = uf.c_strides(np.asarray(state.shape, np.int64))
 
     def __call__(self, index: tuple[int, ...]) -> int:
-        block = self.state.blocks[index]
+        expected = None if self.occupied is None else bool(self.occupied[index])
+        block = read_block(self.state, index, expected=expected)
         if not block.any():
             return 0
         flat_state, flat_labels, shape, k = _label_block(block, index)
@@ -176,12 +179,15 @@ class LocalTask:
         return k
 
 
-def local_pass(group: zarr.Group, state: zarr.Array, execution: Execution) -> None:
-    """Pass 1: label every chunk not yet finished (a fresh start clears stale records)."""
+def local_pass(group: zarr.Group, state: zarr.Array, execution: Execution, occupied=None):
+    """Pass 1: label every chunk not yet finished (a fresh start clears stale records).
+
+    ``occupied`` (per chunk, from the evaluation's record) makes a lost state chunk an
+    error instead of a chunk of zeros."""
     if checkpoint_key(group, LOCAL_STAGE) not in group:
         Records(group, state.ndim).clear()
     checkpoint = Checkpoint(group, LOCAL_STAGE, chunk_grid(state))
-    run_pending(checkpoint, LocalTask(group, state), execution, "label: local")
+    run_pending(checkpoint, LocalTask(group, state, occupied), execution, "label: local")
 
 
 class _StatsReader:
@@ -311,7 +317,7 @@ class RelabelTask:
         c = flat_chunk(index, self.grid)
         if self.resolved.counts[c] == 0:
             return  # all background (known from the local pass): the fill value says 0
-        block = self.state.blocks[index]
+        block = read_block(self.state, index, expected=True)
         k = int(self.resolved.counts[c])
         offset = int(self.resolved.offsets[c])
         ids = self.resolved.lookup[offset : offset + k]

@@ -29,8 +29,11 @@ import zarr
 from sgpgrid.errors import GridError, StoreError
 from sgpgrid.workspace import label_passes as passes
 from sgpgrid.workspace._kernels import unionfind as uf
-from sgpgrid.workspace.codecs import label_codec
+from sgpgrid.workspace.blocks import read_whole
+from sgpgrid.workspace.codecs import RECORD_CONFIG, label_codec
+from sgpgrid.workspace.evaluation import occupied_chunks
 from sgpgrid.workspace.executor import Execution
+from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.stage import set_stage, stages_of
 
 STAGE = "label"
@@ -99,7 +102,7 @@ class ComponentTable:
             raise StoreError(f"the store has no component table {TABLE!r}; run labelling")
         table = group[TABLE]
         try:
-            arrays = {name: np.asarray(table[name][...]) for name in _FIELDS}
+            arrays = {name: read_whole(table[name]) for name in _FIELDS}
         except KeyError as error:
             raise StoreError(f"the component table is incomplete: {error}") from error
         return cls(**arrays)
@@ -130,6 +133,7 @@ class ComponentTable:
                 dtype=values.dtype,
                 fill_value=0,
                 compressors=label_codec(),
+                config=RECORD_CONFIG,
                 overwrite=True,
             )[...] = values
 
@@ -197,6 +201,11 @@ def label_store(
         If the group has no state array, it is not int8, or it holds values other than
         -1, 0 and +1.
     """
+    with writer_lock(group.store, client=client):
+        return _label_locked(group, state_name, workers, progress, overwrite, client)
+
+
+def _label_locked(group, state_name, workers, progress, overwrite, client) -> ComponentTable:
     state = _open_state(group, state_name)
     done = stages_of(group).get(STAGE, {})
     if done.get("complete") and not overwrite and "labels" in group and TABLE in group:
@@ -209,7 +218,8 @@ def label_store(
         passes.remove_work(group)
 
     execution = Execution(workers, progress, client)
-    passes.local_pass(group, state, execution)
+    occupied = occupied_chunks(group, passes.chunk_grid(state)) if state_name == "state" else None
+    passes.local_pass(group, state, execution, occupied)
     resolved = passes.merge_and_resolve(group, state, execution)
     passes.relabel_pass(group, state, resolved, execution)
     table = ComponentTable._from_rows(resolved.rows, tuple(state.shape))

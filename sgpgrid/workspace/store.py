@@ -22,10 +22,12 @@ from sgpgrid._version import __version__
 from sgpgrid.errors import ConfigMismatchError, StoreError
 from sgpgrid.model import Mechanism
 from sgpgrid.workspace import keyvalue
+from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.checkpoint import Checkpoint
 from sgpgrid.workspace.chunking import all_chunks, chunk_grid, chunk_slices, default_chunks
 from sgpgrid.workspace.codecs import state_codec
 from sgpgrid.workspace.grid import Grid
+from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.stage import set_stage, stage_complete, stages_of
 
 STORE_FORMAT = 1
@@ -115,28 +117,29 @@ class Workspace:
         definition = {"mechanism": mechanism.to_dict(), "grid": grid.to_dict(), "chunks": chunks}
         digest = definition_hash(definition)
         store, path = as_store(target)
-        if _exists(store, path):
-            existing = open_workspace(target)
-            if existing.hash != digest:
-                raise ConfigMismatchError(
-                    _mismatch_message(existing.location, existing.meta["workspace"], definition)
-                )
-            return existing
-        if path is not None:
-            try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-            except OSError as exc:
-                raise StoreError(f"cannot create {path.parent}: {exc.strerror}") from None
-        meta = {
-            "format": STORE_FORMAT,
-            "version": __version__,
-            "workspace": definition,
-            "hash": digest,
-            "config": config or {},
-        }
-        # attributes go in with the group's own metadata: no store exists without them
-        group = zarr.open_group(store, mode="w-", attributes={"sgpgrid": meta, "stages": {}})
-        return cls(store, group, path)
+        with writer_lock(store):  # no gap between "is there a store?" and creating it
+            if _exists(store, path):
+                existing = open_workspace(target)
+                if existing.hash != digest:
+                    raise ConfigMismatchError(
+                        _mismatch_message(existing.location, existing.meta["workspace"], definition)
+                    )
+                return existing
+            if path is not None:
+                try:
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                except OSError as exc:
+                    raise StoreError(f"cannot create {path.parent}: {exc.strerror}") from None
+            meta = {
+                "format": STORE_FORMAT,
+                "version": __version__,
+                "workspace": definition,
+                "hash": digest,
+                "config": config or {},
+            }
+            # attributes go in with the group's own metadata: no store exists without them
+            group = zarr.open_group(store, mode="w-", attributes={"sgpgrid": meta, "stages": {}})
+            return cls(store, group, path)
 
     # -- geometry ---------------------------------------------------------------------------
     @property
@@ -167,6 +170,11 @@ class Workspace:
             fill_value=0,
             compressors=codec or state_codec(),
         )
+
+    def writing(self, *, wait: float = 0.0, client=None):
+        """The store's writer lock (:func:`~sgpgrid.workspace.lock.writer_lock`), as a
+        context manager: hold it while writing."""
+        return writer_lock(self.store, wait=wait, client=client)
 
     def open_array(self, name: str, mode: str = "r") -> zarr.Array:
         """A fresh handle on array ``name`` through the store (for a chunk task)."""
@@ -224,7 +232,9 @@ class Workspace:
             If the pose is outside the grid.
         """
         index = self.grid.nearest_node(pose)
-        return int(self.labels[index])
+        chunk = tuple(i // c for i, c in zip(index, self.chunks, strict=True))
+        block = read_block(self.labels, chunk)
+        return int(block[tuple(i % c for i, c in zip(index, self.chunks, strict=True))])
 
     def largest_component(self, aspect: int) -> int:
         """Id of the largest component of ``aspect`` (+1 or -1), 0 if it has none."""

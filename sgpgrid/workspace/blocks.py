@@ -1,0 +1,85 @@
+"""Reading a chunk with its integrity checked: present when its record says it holds data,
+and decoded with its checksum verified. Damage is a :class:`StoreDamagedError` naming the
+array and the chunk, never a codec's traceback, and never zeros in place of lost data.
+
+A chunk that holds only the fill value is never written (Zarr's default), so "no chunk
+file" alone cannot tell an empty chunk from a lost one: the evaluation's per-chunk record
+(cells of each aspect) can. ``state``, ``labels`` and ``clearance`` hold data exactly in the
+chunks that have a cell of either aspect (docs/design.md, "Store integrity").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import zarr
+
+from sgpgrid.errors import StoreDamagedError
+from sgpgrid.workspace import keyvalue
+
+
+def chunk_key(array: zarr.Array, index) -> str:
+    """The store key of chunk ``index`` of ``array``."""
+    key = array.metadata.encode_chunk_key(tuple(int(i) for i in index))
+    return f"{array.path}/{key}" if array.path else key
+
+
+def damage_hint(array: zarr.Array) -> str:
+    store = (
+        str(array.store_path)[: -len(array.path)].rstrip("/")
+        if array.path
+        else str(array.store_path)
+    )
+    store = store.removeprefix("file://")
+    return (
+        f"`sgpgrid verify {store}` lists the damage and `sgpgrid verify --repair {store}` "
+        "marks it for recomputation by the next run"
+    )
+
+
+def read_block(array: zarr.Array, index, *, expected: bool | None = None) -> np.ndarray:
+    """Chunk ``index`` of ``array``, decoded and checked.
+
+    Parameters
+    ----------
+    array : zarr.Array
+    index : tuple of int
+        Chunk index.
+    expected : bool, optional
+        True if the chunk's record says it holds data (its file must then exist).
+
+    Raises
+    ------
+    StoreDamagedError
+        If the chunk is missing though expected, or fails to decode (checksum mismatch,
+        truncated or garbled data).
+    """
+    index = tuple(int(i) for i in index)
+    if expected and not keyvalue.exists(array.store, chunk_key(array, index)):
+        raise StoreDamagedError(
+            f"array {array.path!r}, chunk {index}: the chunk is missing from the store "
+            f"although its record says it holds data; {damage_hint(array)}"
+        )
+    try:
+        return array.blocks[index]
+    except Exception as exc:  # codecs raise ValueError, RuntimeError, ... for bad bytes
+        raise StoreDamagedError(
+            f"array {array.path!r}, chunk {index}: cannot be decoded ({_reason(exc)}); "
+            f"{damage_hint(array)}"
+        ) from None
+
+
+def read_whole(array: zarr.Array) -> np.ndarray:
+    """All of a small (record) array, decoded and checked (see :func:`read_block`)."""
+    try:
+        return np.asarray(array[...])
+    except Exception as exc:
+        raise StoreDamagedError(
+            f"array {array.path!r} cannot be decoded ({_reason(exc)}); {damage_hint(array)}"
+        ) from None
+
+
+def _reason(exc: Exception) -> str:
+    text = str(exc)
+    if "checksum" in text.lower():
+        return "checksum mismatch"
+    return f"{type(exc).__name__}: {text[:80]}"

@@ -1,0 +1,202 @@
+"""One writer per store: an exclusive lock held while a store is created or written.
+
+Readers never take it (and never block): a stage is marked complete only after all its
+chunks and records are in the store, so a reader sees either a complete stage or an
+incomplete one, never a stage that looks whole but is not.
+
+* A local store (a directory) is locked with ``flock`` on the file ``<store>.lock`` beside
+  it (beside, not inside: it exists before the store does, and Zarr would list it as an
+  unknown member). The kernel drops the lock when its process dies, however it dies, so a
+  stale lock (a dead writer) is taken over at once; the file keeps the last holder's pid,
+  host and start time, shown to a second writer. On NFS, Linux emulates ``flock`` with
+  POSIX byte-range locks, which the NFS lock manager honours across hosts.
+* With a Dask ``client``, a ``distributed.Lock`` named after the store is taken too, so
+  that coordinators on different machines sharing a store exclude each other.
+* Other stores (memory, object storage) get a lock within this process only: object
+  stores offer no atomic lock, so concurrent writers from several machines must go through
+  one Dask scheduler (``client=``), or be avoided by convention. docs/design.md says more.
+
+The lock is re-entrant within a thread (the runner holds it for a whole run while each stage
+takes it again); another thread of the same process is refused like another process.
+``SGPGRID_LOCK=off`` disables the file lock, for file systems without ``flock``.
+"""
+
+from __future__ import annotations
+
+import datetime
+import errno
+import json
+import os
+import socket
+import sys
+import threading
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+from zarr.storage import LocalStore
+
+from sgpgrid.errors import StoreError, StoreLockedError
+
+POLL_SECONDS = 0.2
+_registry_lock = threading.Lock()
+_held: dict[str, list] = {}  # location -> [thread id, depth]
+
+
+def lock_location(store) -> tuple[str, Path | None]:
+    """The name a store is locked under, and its lock file (None if not a local store)."""
+    if isinstance(store, LocalStore):
+        root = Path(store.root).resolve()
+        return str(root), root.with_name(root.name + ".lock")
+    if isinstance(store, str | Path):
+        root = Path(store).resolve()
+        return str(root), root.with_name(root.name + ".lock")
+    return f"{type(store).__name__}:{store}", None
+
+
+@contextmanager
+def writer_lock(store, *, wait: float = 0.0, client=None):
+    """Hold the store's writer lock for the ``with`` block.
+
+    Parameters
+    ----------
+    store : zarr.abc.store.Store, str or Path
+        The store (or its directory).
+    wait : float
+        Seconds to wait for another writer to finish (0: fail at once).
+    client : dask.distributed.Client, optional
+        Also take a cluster-wide ``distributed.Lock`` named after the store.
+
+    Raises
+    ------
+    StoreLockedError
+        If another process (or thread) holds the lock after ``wait`` seconds; the message
+        names its pid, host and start time.
+    """
+    name, lock_file = lock_location(store)
+    if _enter_held(name):
+        try:
+            yield
+        finally:
+            _leave_held(name)
+        return
+    deadline = time.monotonic() + max(float(wait), 0.0)
+    holders = []
+    try:
+        holders.append(_thread_claim(name, deadline))
+        if lock_file is not None and os.environ.get("SGPGRID_LOCK", "on").lower() != "off":
+            holders.append(_file_lock(lock_file, name, deadline))
+        if client is not None:
+            holders.append(_cluster_lock(client, name, deadline))
+        yield
+    finally:
+        for release in reversed(holders):
+            release()
+
+
+def _enter_held(name: str) -> bool:
+    with _registry_lock:
+        entry = _held.get(name)
+        if entry is not None and entry[0] == threading.get_ident():
+            entry[1] += 1
+            return True
+    return False
+
+
+def _leave_held(name: str) -> None:
+    with _registry_lock:
+        _held[name][1] -= 1
+
+
+def _thread_claim(name: str, deadline: float):
+    """Claim ``name`` for this thread (the in-process part of the lock)."""
+    while True:
+        with _registry_lock:
+            if name not in _held:
+                _held[name] = [threading.get_ident(), 1]
+                break
+        if time.monotonic() >= deadline:
+            raise StoreLockedError(
+                f"store {name} is being written by another thread of this process "
+                f"(pid {os.getpid()} on host {socket.gethostname()})"
+            )
+        time.sleep(POLL_SECONDS)
+
+    def release():
+        with _registry_lock:
+            _held.pop(name, None)
+
+    return release
+
+
+def _file_lock(path: Path, name: str, deadline: float):
+    """``flock`` on ``path``; record this process as the holder in the file."""
+    import fcntl
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise StoreError(f"cannot create the lock file {path}: {exc.strerror}") from None
+    while True:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            break
+        except BlockingIOError:
+            if time.monotonic() >= deadline:
+                os.close(fd)
+                raise StoreLockedError(_locked_message(name, path)) from None
+            time.sleep(POLL_SECONDS)
+        except OSError as exc:
+            os.close(fd)
+            if exc.errno in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS):
+                raise StoreError(
+                    f"the file system of {path} does not support locks ({exc.strerror}); "
+                    "set SGPGRID_LOCK=off to write without one (one writer at a time, then)"
+                ) from None
+            raise
+    os.ftruncate(fd, 0)
+    os.write(fd, json.dumps(_holder()).encode())
+
+    def release():
+        os.close(fd)  # closing drops the flock; the file (and its last holder) stays
+
+    return release
+
+
+def _cluster_lock(client, name: str, deadline: float):
+    from distributed import Lock
+
+    lock = Lock(f"sgpgrid-writer:{name}", scheduler_rpc=client.scheduler, loop=client.loop)
+    left = deadline - time.monotonic()
+    if not (lock.acquire(blocking=False) if left <= 0 else lock.acquire(timeout=left)):
+        raise StoreLockedError(f"store {name} is being written through another Dask client")
+    return lock.release
+
+
+def _holder() -> dict:
+    return {
+        "pid": os.getpid(),
+        "host": socket.gethostname(),
+        "since": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "command": " ".join(sys.argv)[:200],
+    }
+
+
+def holder_of(path: Path) -> dict | None:
+    """The holder recorded in a lock file (the last one, if the lock is free), or None."""
+    try:
+        return json.loads(path.read_text() or "null")
+    except (OSError, ValueError):
+        return None
+
+
+def _locked_message(name: str, path: Path) -> str:
+    holder = holder_of(path)
+    if not holder:
+        return f"store {name} is being written by another process (lock {path})"
+    return (
+        f"store {name} is being written by process {holder.get('pid')} on host "
+        f"{holder.get('host')} since {holder.get('since')} ({holder.get('command', '')!s:.80}); "
+        "wait for it to finish (or pass --wait SECONDS)"
+    )
