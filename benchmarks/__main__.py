@@ -24,7 +24,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
 TABLES = (
     "evaluate", "label", "table1", "table2", "pathgrid", "adaptive", "plan", "clearance", "dk",
-    "assembly",
+    "assembly", "integrity",
 )  # fmt: skip
 
 
@@ -329,6 +329,51 @@ def bench_pathgrid(args):
         f"({s['planner_cells']:,} cells). The paper's Table 3 does not add up (its "
         f"positive count equals the whole grid), so only its intent is comparable: "
         f"one dominant component per aspect, a small share in fragments.",
+    )
+
+
+INTEGRITY_REPEATS = 3
+_WITHOUT = {"SGPGRID_CHECKSUMS": "off", "SGPGRID_LOCK": "off"}
+
+
+def bench_integrity(args):
+    """Table 2 at n = 31 with checksums and the writer lock, and without (same run,
+    alternating, ``INTEGRITY_REPEATS`` each): their cost."""
+    n = 31 if 31**6 <= args.max_cells and 31 <= args.max_n else 21
+    runs = {"with": [], "without": []}
+    for repeat in range(INTEGRITY_REPEATS):
+        order = ("with", "without") if repeat % 2 == 0 else ("without", "with")
+        for kind in order:
+            env = _WITHOUT if kind == "without" else {"SGPGRID_CHECKSUMS": "on"}
+            runs[kind].append(run_task("table2", {"n": n}, env=env))
+    with_, without = runs["with"], runs["without"]
+    assert [r["positive"] for r in with_] == [r["positive"] for r in without], "volumes differ"
+
+    def median(kind, field):
+        return sorted(r[field] for r in runs[kind])[INTEGRITY_REPEATS // 2]
+
+    rows = []
+    for field, title in (
+        ("evaluate_seconds", "evaluate"),
+        ("label_seconds", "label"),
+        ("project_seconds", "projection"),
+        ("seconds", "Table 2 row, in all"),
+    ):
+        a, b = median("with", field), median("without", field)
+        rows.append([title, f"{a:.2f} s", f"{b:.2f} s", f"{100 * (a / b - 1):+.1f} %"])
+    rss = [max(r["peak_rss_mb"] for r in runs[k]) for k in ("with", "without")]
+    disk = [runs[k][0]["store_bytes"] / 1e6 for k in ("with", "without")]
+    rows.append(["peak RSS (largest run)", f"{rss[0]} MB", f"{rss[1]} MB", "-"])
+    rows.append(["store size", f"{disk[0]:.2f} MB", f"{disk[1]:.2f} MB", "-"])
+    every = ", ".join(f"{k}: " + " / ".join(f"{r['seconds']:.2f}" for r in runs[k]) for k in runs)
+    write_table(
+        "integrity",
+        f"The cost of store integrity: Table 2 at n = {n} with and without checksums and lock",
+        ["stage", "crc32c + writer lock", "neither", "cost"],
+        rows,
+        f"Medians of {INTEGRITY_REPEATS} runs each, alternating, each in a fresh process "
+        f"(`task_table2`: evaluate, label, projection); 'neither' is `SGPGRID_CHECKSUMS=off "
+        f"SGPGRID_LOCK=off`. Every run's seconds: {every}. Target: under 5 % slower.",
     )
 
 

@@ -1,7 +1,8 @@
 """``sgpgrid`` command line: a thin shell over :mod:`sgpgrid.app.runner` and the API.
 
-Exit status: 0 on success, 2 on bad input (config, store, pose), 130 when interrupted
-(finished chunks are kept; run the same command again to resume).
+Exit status: 0 on success, 2 on bad input (config, store, pose) or a store another process is
+writing, 1 from ``verify`` when the store is damaged, 130 when interrupted (finished chunks are
+kept; run the same command again to resume).
 """
 
 from __future__ import annotations
@@ -24,7 +25,27 @@ def _parser() -> argparse.ArgumentParser:
     _planning_commands(sub)
     p = sub.add_parser("info", help="describe a workspace store")
     p.add_argument("store", type=Path)
+    _verify_command(sub)
     return parser
+
+
+def _verify_command(sub) -> None:
+    p = sub.add_parser(
+        "verify",
+        help="check a store's arrays, chunks and records; list the damage",
+        description="Check every array, chunk and record of a workspace store: chunk files "
+        "present where the records say data is, every chunk's checksum, cell counts against "
+        "the records. Exit 0 if intact, 1 if damaged. With --repair, the damaged chunks and "
+        "the stages depending on them are marked for recomputation: the next `sgpgrid run` "
+        "redoes exactly those.",
+    )
+    p.add_argument("store", type=Path, help="a workspace store (directory)")
+    p.add_argument("--repair", action="store_true", help="mark the damage for recomputation")
+    p.add_argument(
+        "--quick", action="store_true", help="records and chunk presence only (reads no chunk)"
+    )
+    p.add_argument("--workers", type=_positive, default=None, help="threads for reading")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def _common(p) -> None:
@@ -40,6 +61,13 @@ def _common(p) -> None:
         metavar="ADDRESS",
         default=None,
         help="run chunks on the Dask scheduler at ADDRESS ('local' starts one)",
+    )
+    p.add_argument(
+        "--wait",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="if another process is writing the store, wait up to SECONDS for it (default 0)",
     )
 
 
@@ -128,6 +156,10 @@ def main(argv=None) -> int:
     except SgpgridError as exc:
         print(f"sgpgrid: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a read-only or full disk, a name too long: the system's words
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"sgpgrid: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(
             "sgpgrid: interrupted; finished chunks are kept, run the same command to resume",
@@ -139,14 +171,29 @@ def main(argv=None) -> int:
 def _dispatch(args) -> int:
     from sgpgrid.app import runner
     from sgpgrid.app.config import load_config
-    from sgpgrid.workspace import clearance, label_workspace, open_workspace
+    from sgpgrid.workspace import open_workspace
+    from sgpgrid.workspace.lock import waiting
 
     if args.command == "info":
         workspace = open_workspace(args.store)
         print(workspace)
         print(json.dumps(workspace.stages, indent=2))
         return 0
+    if args.command == "verify":
+        return _verify(args)
     options = {"workers": args.workers, "progress": not args.quiet, "client": _client(args.dask)}
+    target = args.target if args.command in ("label", "clearance") else args.config
+    store = target if target.is_dir() else load_config(target).store_path
+    with waiting(args.wait):  # every stage takes the store's writer lock, waiting this long
+        runner.repair_damage(store, log=lambda line: print(f"sgpgrid: {line}", file=sys.stderr))
+        return _write_command(args, options)
+
+
+def _write_command(args, options) -> int:
+    from sgpgrid.app import runner
+    from sgpgrid.app.config import load_config
+    from sgpgrid.workspace import clearance, label_workspace, open_workspace
+
     if args.command in ("label", "clearance") and args.target.is_dir():
         workspace = open_workspace(args.target)
         stage = label_workspace if args.command == "label" else clearance
@@ -173,6 +220,23 @@ def _dispatch(args) -> int:
         for path in result.files:
             print(f"  {path}")
     return 0
+
+
+def _verify(args) -> int:
+    """``sgpgrid verify``: exit 0 if intact, 1 if damaged (after repairing, with --repair)."""
+    from sgpgrid.workspace import open_workspace
+    from sgpgrid.workspace.integrity import repair, verify
+
+    workspace = open_workspace(args.store)
+    found = verify(
+        workspace, checksums=not args.quick, workers=args.workers, progress=not args.quiet
+    )
+    print(found.report())
+    if args.repair and not found.intact:
+        for line in repair(workspace, found.damage):
+            print(f"  repaired: {line}")
+        print("run the store's config again (`sgpgrid run CONFIG`) to recompute")
+    return 0 if found.intact else 1
 
 
 def _poses(args, names) -> dict:

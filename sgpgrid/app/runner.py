@@ -21,6 +21,8 @@ from sgpgrid.workspace import (
     build_workspace,
     clearance,
     label_workspace,
+    open_workspace,
+    writer_lock,
 )
 
 
@@ -175,8 +177,34 @@ STAGE_FUNCTIONS = {
 }
 
 
+def repair_damage(store: Path, *, log=print) -> list[str]:
+    """Find damage in an existing store (records and chunk presence, no chunk read) and mark
+    it for recomputation; the lines logged. Nothing happens if there is no store yet."""
+    from sgpgrid.workspace.integrity import repair, verify
+
+    if not (Path(store) / "zarr.json").exists():
+        return []
+    workspace = open_workspace(store)
+    with writer_lock(workspace.store):
+        found = verify(workspace, checksums=False, progress=False)
+        if found.intact:
+            return []
+        lines = [found.report(limit=5), *repair(workspace, found.damage)]
+    for line in lines:
+        log(line)
+    log("recomputing what was damaged")
+    return lines
+
+
 def run_config(config: Config, *, workers=None, progress=True, client=None) -> RunResult:
-    """Run every stage of ``config`` in order; write ``summary.json`` into its output."""
+    """Run every stage of ``config`` in order; write ``summary.json`` into its output.
+
+    The store's writer lock is held for the whole run."""
+    with writer_lock(config.store_path, client=client):
+        return _run_stages(config, workers=workers, progress=progress, client=client)
+
+
+def _run_stages(config: Config, *, workers, progress, client) -> RunResult:
     timings = {}
     files = []
     for stage in config.stages:

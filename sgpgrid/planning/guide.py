@@ -15,6 +15,7 @@ import numpy as np
 
 from sgpgrid.planning._kernels.cellset import find_cell
 from sgpgrid.planning._kernels.lattice import lattice_path
+from sgpgrid.planning._kernels.shortcut import shortcut_chain
 
 HEURISTIC_WEIGHT = 3  # weighted A*: far fewer cells expanded; the shortcuts straighten it
 ATTEMPTS = 4  # lattice searches, each blocking the step that failed the last one: a safety
@@ -58,22 +59,8 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
 def _shortcut(space, chain: np.ndarray):
     """Indices of greedy farthest-reachable shortcuts along ``chain``, and None; or None and
     the index ``i`` of the first step ``i -> i + 1`` that fails the motion check."""
-    waypoints = [0]
-    i, last = 0, chain.shape[0] - 1
-    while i < last:
-        if not _reaches(space, chain, i, i + 1):
-            return None, i  # even this step fails the continuous check
-        step = 1
-        while i + 2 * step <= last and _reaches(space, chain, i, i + 2 * step):
-            step *= 2
-        good, bad = i + step, min(i + 2 * step, last + 1)
-        while bad - good > 1:  # largest reachable index in [good, bad)
-            mid = (good + bad) // 2
-            good, bad = (mid, bad) if _reaches(space, chain, i, mid) else (good, mid)
-        waypoints.append(good)
-        i = good
-    return waypoints, None
-
-
-def _reaches(space, chain, i: int, j: int) -> bool:
-    return space.motion_valid(chain[i], chain[j])
+    out = np.empty(chain.shape[0], np.int64)
+    count = shortcut_chain(np.ascontiguousarray(chain), *space.motion_check_arguments, out)
+    if count < 0:
+        return None, -count - 1
+    return out[:count].tolist(), None

@@ -310,10 +310,9 @@ class _Search:
         if found is None:
             return
         waypoints, positions = found
-        m = waypoints.shape[0]
-        cost = float(
-            np.sum(self.validity.check_edges(waypoints, np.arange(m - 1), np.arange(1, m)))
-        )
+        # a few edges: one serial check each (a parallel batch call costs a thread launch)
+        steps = zip(waypoints[:-1], waypoints[1:], strict=True)
+        cost = sum(self.validity.cost(a, b) for a, b in steps)
         if np.isfinite(cost):
             self._offer_poses(cost, waypoints)
         self.roadmap.add_cells(positions)

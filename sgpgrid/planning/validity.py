@@ -83,6 +83,12 @@ class Validity:
         c = self.component
         return c.lower, c.spacing, self._kinematics, self.aspect, self.samples_per_cell
 
+    @property
+    def motion_check_arguments(self) -> tuple:
+        """The arguments after the two poses of :func:`motion.edge_check`, for kernels:
+        ``(lower, spacing, shape, cells, weights, kinematics, aspect, samples_per_cell)``."""
+        return (*self._geometry, self.weights, self._kinematics, self.aspect, self.samples_per_cell)
+
     # -- states ------------------------------------------------------------------------------
     def is_valid(self, pose) -> bool:
         """Whether ``pose`` (6 values, radians) lies in the component and in its aspect."""

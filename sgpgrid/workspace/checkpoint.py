@@ -109,6 +109,15 @@ class Checkpoint:
         if time.monotonic() - self._last_flush >= self.flush_seconds:
             self.flush()
 
+    def clear(self, indices) -> None:
+        """Mark chunks ``indices`` as not finished, their figures zeroed, and write the record
+        (so a damaged chunk is redone by the next run)."""
+        for index in indices:
+            self._done[tuple(index)] = False
+            self._data[tuple(index)] = 0
+        self._dirty = True
+        self.flush()
+
     def flush(self) -> None:
         """Write the record now (data first: a flag never precedes its figures)."""
         if self._dirty:

@@ -23,6 +23,7 @@ takes it again); another thread of the same process is refused like another proc
 
 from __future__ import annotations
 
+import contextvars
 import datetime
 import errno
 import json
@@ -39,6 +40,7 @@ from zarr.storage import LocalStore
 from sgpgrid.errors import StoreError, StoreLockedError
 
 POLL_SECONDS = 0.2
+_default_wait = contextvars.ContextVar("sgpgrid_writer_wait", default=0.0)
 _registry_lock = threading.Lock()
 _held: dict[str, list] = {}  # location -> [thread id, depth]
 
@@ -55,15 +57,27 @@ def lock_location(store) -> tuple[str, Path | None]:
 
 
 @contextmanager
-def writer_lock(store, *, wait: float = 0.0, client=None):
+def waiting(seconds: float):
+    """Within the block, writer locks taken without an explicit ``wait`` wait ``seconds``
+    for another writer (the CLI's ``--wait``)."""
+    token = _default_wait.set(float(seconds))
+    try:
+        yield
+    finally:
+        _default_wait.reset(token)
+
+
+@contextmanager
+def writer_lock(store, *, wait: float | None = None, client=None):
     """Hold the store's writer lock for the ``with`` block.
 
     Parameters
     ----------
     store : zarr.abc.store.Store, str or Path
         The store (or its directory).
-    wait : float
-        Seconds to wait for another writer to finish (0: fail at once).
+    wait : float, optional
+        Seconds to wait for another writer to finish (0: fail at once); default 0, or the
+        seconds of an enclosing :func:`waiting` block.
     client : dask.distributed.Client, optional
         Also take a cluster-wide ``distributed.Lock`` named after the store.
 
@@ -80,6 +94,7 @@ def writer_lock(store, *, wait: float = 0.0, client=None):
         finally:
             _leave_held(name)
         return
+    wait = _default_wait.get() if wait is None else wait
     deadline = time.monotonic() + max(float(wait), 0.0)
     holders = []
     try:

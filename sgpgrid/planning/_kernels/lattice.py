@@ -25,6 +25,7 @@ from sgpgrid.planning._kernels.cellset import find_cell
 from sgpgrid.planning._kernels.motion import samples_valid
 
 MAX_HEAP = 8_000_000  # open-list entries (128 MB): bounds memory on large components
+INITIAL_HEAP = 4096
 
 
 @serial
@@ -74,6 +75,13 @@ def _pop(heap_key, heap_item, size):
         heap_key[i], heap_key[best] = heap_key[best], heap_key[i]
         heap_item[i], heap_item[best] = heap_item[best], heap_item[i]
         i = best
+
+
+@serial
+def _grown(heap, size):
+    bigger = np.empty(min(2 * heap.shape[0], MAX_HEAP), heap.dtype)
+    bigger[:size] = heap[:size]
+    return bigger
 
 
 @serial
@@ -156,9 +164,10 @@ def lattice_path(
         strides[i] = strides[i + 1] * shape[i + 1]
     g = np.full(n, -1, np.int32)  # int32: a component of a 41^6 grid has 24 M cells; -1 open
     parent = np.full(n, -1, np.int32)
-    capacity = min(2 * d * n + 1, MAX_HEAP)
-    heap_key = np.empty(capacity, np.int64)
-    heap_item = np.empty(capacity, np.int64)  # (target * n + source) * 2 d + direction
+    # grown by doubling: most searches close a few hundred cells, and a 64 MB heap
+    # allocated per search cost more than the search
+    heap_key = np.empty(min(INITIAL_HEAP, MAX_HEAP), np.int64)
+    heap_item = np.empty(heap_key.shape[0], np.int64)  # (target * n + source) * 2 d + dir
     goal_coords = np.empty(d, np.int64)
     here = np.empty(d, np.int64)
     scratch = np.empty(d, np.int64)
@@ -169,6 +178,8 @@ def lattice_path(
     size = 0
     pos = start
     while pos != goal:
+        if size + 2 * d > heap_key.shape[0] and heap_key.shape[0] < MAX_HEAP:
+            heap_key, heap_item = _grown(heap_key, size), _grown(heap_item, size)
         size = _expand(
             pos,
             g,

@@ -1,0 +1,52 @@
+"""Greedy shortcuts along a chain of poses, every motion checked. Arrays and scalars only.
+
+From each waypoint, the farthest chain pose that a valid straight motion reaches becomes the
+next waypoint: exponential search (1, 2, 4 ... steps ahead), then binary search between the
+last reachable and the first unreachable index. The motion check is
+:func:`motion.edge_check` (the cell walk stays in the component, the state rule holds at
+dense samples). In a kernel rather than in Python because a guided first path makes tens
+of such checks of a few microseconds each, and Python's call overhead was most of it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sgpgrid._jit import serial
+from sgpgrid.planning._kernels.motion import edge_check
+
+
+@serial
+def _reaches(chain, i, j, lower, spacing, shape, cells, weights, kinematics, aspect, per_cell):
+    cost = edge_check(
+        chain[i], chain[j], lower, spacing, shape, cells, weights, kinematics, aspect, per_cell
+    )
+    return cost < np.inf
+
+
+@serial
+def shortcut_chain(chain, lower, spacing, shape, cells, weights, kinematics, aspect, per_cell, out):
+    """Indices of the shortcut waypoints of ``chain`` (m x 6) into ``out``; their count, or
+    ``-(i + 1)`` if even the step ``i -> i + 1`` fails the motion check."""
+    last = chain.shape[0] - 1
+    out[0] = 0
+    count = 1
+    i = 0
+    geometry = (lower, spacing, shape, cells, weights, kinematics, aspect, per_cell)
+    while i < last:
+        if not _reaches(chain, i, i + 1, *geometry):
+            return -(i + 1)
+        step = 1
+        while i + 2 * step <= last and _reaches(chain, i, i + 2 * step, *geometry):
+            step *= 2
+        good, bad = i + step, min(i + 2 * step, last + 1)
+        while bad - good > 1:  # the largest reachable index in [good, bad)
+            mid = (good + bad) // 2
+            if _reaches(chain, i, mid, *geometry):
+                good = mid
+            else:
+                bad = mid
+        out[count] = good
+        count += 1
+        i = good
+    return count
