@@ -175,9 +175,17 @@ def _dispatch(args) -> int:
     from sgpgrid.workspace.lock import waiting
 
     if args.command == "info":
+        from sgpgrid.workspace.integrity import verify
+
         workspace = open_workspace(args.store)
         print(workspace)
         print(json.dumps(workspace.stages, indent=2))
+        found = verify(workspace, checksums=False, progress=False)
+        if found.intact:
+            print("records and chunk files: consistent (`sgpgrid verify` reads every chunk)")
+        else:
+            print(found.report(limit=5))
+            print(f"run `sgpgrid verify --repair {args.store}`, then the config again")
         return 0
     if args.command == "verify":
         return _verify(args)

@@ -84,6 +84,8 @@ def test_a_deleted_chunk_is_reported_and_recomputed(pristine, damaged, capsys):
     index = tuple(int(p) for p in victim.relative_to(store / "state" / "c").parts)
     code, out = _verify_exit(store, capsys)
     assert code == 1 and f"state chunk {index}: chunk file missing" in out
+    assert main(["info", str(store)]) == 0
+    assert "DAMAGED" in capsys.readouterr().out  # info runs the cheap checks too
     with pytest.raises(StoreDamagedError, match=rf"'state', chunk \({index[0]}, "):
         label_workspace(open_workspace(store), overwrite=True, progress=False)
     assert main(["run", str(config), "--quiet"]) == 0
