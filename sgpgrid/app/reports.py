@@ -97,6 +97,8 @@ def _save_projection(workspace: Workspace, masks: PositionMasks) -> None:
             dtype="uint8",
             compressors=record_codec(),
             config=RECORD_CONFIG,
+            dimension_names=("mask", *workspace.dimension_names[:3]),
+            attributes={"masks": ["positive", "negative", "largest_positive", "largest_negative"]},
             overwrite=True,
         )[...] = stack
 

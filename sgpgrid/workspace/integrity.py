@@ -34,6 +34,7 @@ from sgpgrid.workspace.checkpoint import Checkpoint, remove_checkpoint
 from sgpgrid.workspace.evaluation import COUNT_FIELDS
 from sgpgrid.workspace.evaluation import STAGE as EVALUATE
 from sgpgrid.workspace.executor import Execution
+from sgpgrid.workspace.grid import AXES
 from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.stage import set_stage
 from sgpgrid.workspace.store import Workspace, definition_hash
@@ -374,5 +375,5 @@ def _checkpoint_names(workspace: Workspace) -> list[str]:
 
 def _derived(workspace: Workspace) -> set[str]:
     """Members that are neither a stage's arrays nor work records: projections, roadmaps."""
-    known = set(GRID_ARRAYS) | {"components"} | set(WORK_MEMBERS)
+    known = set(GRID_ARRAYS) | {"components"} | set(WORK_MEMBERS) | set(AXES)  # AXES: coords
     return {name for name, _ in _members_of(workspace.group) if name not in known}

@@ -376,6 +376,7 @@ def relabel_pass(
             dtype=dtype,
             fill_value=0,
             compressors=label_codec(),
+            dimension_names=state.metadata.dimension_names,
             overwrite=True,
         )
     task = RelabelTask(state, labels, resolved, chunk_grid(state))

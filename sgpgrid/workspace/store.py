@@ -25,8 +25,8 @@ from sgpgrid.workspace import keyvalue
 from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.checkpoint import Checkpoint
 from sgpgrid.workspace.chunking import all_chunks, chunk_grid, chunk_slices, default_chunks
-from sgpgrid.workspace.codecs import state_codec
-from sgpgrid.workspace.grid import Grid
+from sgpgrid.workspace.codecs import RECORD_CONFIG, record_codec, state_codec
+from sgpgrid.workspace.grid import AXES, Grid
 from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.stage import set_stage, stage_complete, stages_of
 
@@ -124,6 +124,7 @@ class Workspace:
                     raise ConfigMismatchError(
                         _mismatch_message(existing.location, existing.meta["workspace"], definition)
                     )
+                existing.write_coordinates()  # stores of sgpgrid 0.2 gain them when written
                 return existing
             if path is not None:
                 try:
@@ -139,7 +140,9 @@ class Workspace:
             }
             # attributes go in with the group's own metadata: no store exists without them
             group = zarr.open_group(store, mode="w-", attributes={"sgpgrid": meta, "stages": {}})
-            return cls(store, group, path)
+            workspace = cls(store, group, path)
+            workspace.write_coordinates()
+            return workspace
 
     # -- geometry ---------------------------------------------------------------------------
     @property
@@ -169,7 +172,32 @@ class Workspace:
             dtype=dtype,
             fill_value=0,
             compressors=codec or state_codec(),
+            dimension_names=self.dimension_names,
         )
+
+    @property
+    def dimension_names(self) -> tuple[str, ...]:
+        """The grid's axis names, in order: x, y, z (and alpha, beta, gamma)."""
+        return AXES[: self.grid.ndim]
+
+    def write_coordinates(self) -> None:
+        """Write the 1-D coordinate arrays of the grid's nodes (one per axis, named after it,
+        angles in radians), so that ``xarray.open_zarr`` labels every grid-shaped array."""
+        for axis, name in enumerate(self.dimension_names):
+            if name in self.group:
+                continue
+            values = np.asarray(self.grid.nodes(axis), np.float64)
+            array = self.group.create_array(
+                name,
+                shape=values.shape,
+                chunks=values.shape,
+                dtype="float64",
+                compressors=record_codec(),
+                config=RECORD_CONFIG,
+                dimension_names=(name,),
+                attributes={"units": "rad" if axis >= 3 else "length (as the mechanism)"},
+            )
+            array[...] = values
 
     def writing(self, *, wait: float = 0.0, client=None):
         """The store's writer lock (:func:`~sgpgrid.workspace.lock.writer_lock`), as a
