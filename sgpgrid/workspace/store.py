@@ -40,10 +40,23 @@ def definition_hash(definition: dict) -> str:
 
 
 def as_store(target) -> tuple[Store, Path | None]:
-    """A Zarr store for ``target`` (a directory path or a store), and its local path if any."""
+    """A Zarr store for ``target``, and its local path if any.
+
+    ``target`` is a directory path, a Zarr store, or a URL that Zarr and fsspec open
+    (``file://...`` is a local directory; ``memory://...``, ``s3://...`` and the others go
+    through ``zarr.storage.FsspecStore``, which needs the file system's fsspec package).
+    """
     if isinstance(target, Store):
         return target, Path(target.root) if isinstance(target, LocalStore) else None
-    path = Path(target)
+    text = str(target)
+    if "://" in text and not text.startswith("file://"):
+        from zarr.storage import FsspecStore
+
+        try:
+            return FsspecStore.from_url(text), None
+        except (ImportError, ValueError, OSError) as exc:
+            raise StoreError(f"cannot open the store URL {text[:120]}: {exc}") from None
+    path = Path(text.removeprefix("file://"))
     return LocalStore(path), path
 
 
@@ -88,7 +101,13 @@ class Workspace:
     @property
     def location(self) -> str:
         """The store's path or URL, for messages."""
-        return str(self.path) if self.path is not None else str(self.store)
+        if self.path is not None:
+            return str(self.path)
+        fs, root = getattr(self.store, "fs", None), getattr(self.store, "path", None)
+        if fs is not None and root is not None:  # an fsspec store: its URL
+            protocol = fs.protocol[0] if isinstance(fs.protocol, tuple) else fs.protocol
+            return f"{protocol}://{root.lstrip('/')}"
+        return str(self.store)
 
     # -- creation ---------------------------------------------------------------------------
     @classmethod
