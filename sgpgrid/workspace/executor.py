@@ -18,6 +18,7 @@ from tqdm.auto import tqdm
 from sgpgrid._jit import num_threads
 
 ChunkIndex = tuple[int, ...]
+DASK_RETRIES = 3
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,9 @@ def _map_dask(task, chunks, client, bar) -> Iterator[tuple[ChunkIndex, Any]]:
 
     futures = {}
     for index in chunks:
-        futures[client.submit(task, index, pure=False)] = index
+        # retries: a chunk task writes only its own chunk, so running it again after its
+        # worker died (or it failed transiently) gives the same chunk
+        futures[client.submit(task, index, pure=False, retries=DASK_RETRIES)] = index
     for future in as_completed(futures):
         bar.update()
         yield futures[future], future.result()
