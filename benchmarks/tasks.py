@@ -167,6 +167,70 @@ def task_table2(n: int) -> dict:
     }
 
 
+def _kernel_seconds(kernel, mech, grid, chunks) -> tuple[float, np.ndarray]:
+    """One thread: ``kernel`` over every chunk box in turn (no store); its seconds (the
+    kernel calls only) and the states' counts."""
+    from sgpgrid.workspace.chunking import all_chunks, chunk_grid, chunk_slices
+
+    octa = mech.octahedral
+    total = np.zeros(3, np.int64)
+    seconds = 0.0
+    for index in all_chunks(chunk_grid(grid.shape, chunks)):
+        slices = chunk_slices(index, chunks, grid.shape)
+        nodes = tuple(grid.nodes(a)[s] for a, s in enumerate(slices))
+        out = np.zeros(tuple(len(v) for v in nodes), np.int8)
+        args = (nodes, float(grid.spacing[2]), mech.base, mech.platform, mech.leg_min,
+                mech.leg_max, octa.vertex_leg, octa.vertex_legs, octa.scale, out)  # fmt: skip
+        from sgpgrid.workspace._kernels.evaluate import evaluate_block
+        from sgpgrid.workspace._kernels.evaluate_plain import evaluate_block_plain
+
+        start = time.perf_counter()  # the kernel alone: not the allocation, not the check
+        if kernel == "plain":
+            evaluate_block_plain(*args)
+        else:
+            evaluate_block(*args, np.zeros(2, np.int64))
+        seconds += time.perf_counter() - start
+        total += [np.count_nonzero(out == 1), np.count_nonzero(out == -1), 0]
+    return seconds, total
+
+
+def task_evaluate_engine(n: int) -> dict:
+    """Table 2's grid at ``n``: the plain kernel and the output-sensitive one over every chunk
+    (one thread, no store), then the engine (store, threads): seconds each."""
+    import numba
+
+    from sgpgrid.workspace.chunking import default_chunks
+
+    warm = _warm_up()
+    mech, grid = Mechanism.paper(), grid_of("table2", n)
+    chunks = default_chunks(grid.shape)
+    _kernel_seconds("plain", mech, grid_of("table2", 5), default_chunks((5,) * 6))
+    _kernel_seconds("sparse", mech, grid_of("table2", 5), default_chunks((5,) * 6))
+    plain, plain_counts = _kernel_seconds("plain", mech, grid, chunks)
+    sparse, sparse_counts = _kernel_seconds("sparse", mech, grid, chunks)
+    assert (plain_counts == sparse_counts).all(), "the kernels disagree"
+    with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
+        t0 = time.perf_counter()
+        ws = evaluate(mech, grid, Path(tmp) / "w.zarr", progress=False)
+        engine = time.perf_counter() - t0
+        stage = ws.stages["evaluate"]
+        assert (stage["positive"], stage["negative"]) == tuple(plain_counts[:2].tolist())
+        disk = _du(Path(tmp))
+    return {
+        "n": n,
+        "cells": grid.size,
+        "plain_kernel_seconds": round(plain, 3),
+        "sparse_kernel_seconds": round(sparse, 3),
+        "engine_seconds": round(engine, 3),
+        "threads": numba.config.NUMBA_NUM_THREADS,
+        "nodes_in_leg_limits": stage["nodes_in_leg_limits"],
+        "chunks": stage["chunks"],
+        "chunks_skipped": stage["chunks_skipped"],
+        "store_bytes": disk,
+        "warm_up_seconds": round(warm, 3),
+    }
+
+
 def task_table2_api(n: int) -> dict:
     """The same through the one-call public API (what a user runs)."""
     _warm_up()

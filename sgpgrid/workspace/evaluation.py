@@ -47,7 +47,15 @@ def evaluate_box(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = 
     skipped : bool
         Whether the interval test skipped the box.
     """
+    states, evaluated, skipped, _ = evaluate_box_counted(mechanism, grid, slices, skip=skip)
+    return states, evaluated, skipped
+
+
+def evaluate_box_counted(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = True):
+    """:func:`evaluate_box`, and the numbers of +1 and -1 states (int64 array of 2) that the
+    kernel counted as it wrote them."""
     slices = slices or tuple(slice(0, n) for n in grid.shape)
+    counts = np.zeros(2, np.int64)
     nodes = [grid.nodes(a)[s] for a, s in enumerate(slices)]
     if grid.ndim == 3:
         nodes += [np.array([v]) for v in grid.orientation]
@@ -59,7 +67,7 @@ def evaluate_box(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = 
         if box_outside_leg_limits(
             lo, hi, mechanism.base, mechanism.platform, mechanism.leg_min, mechanism.leg_max
         ):
-            return out6.reshape(box_shape), 0, True
+            return out6.reshape(box_shape), 0, True, counts
     octa = mechanism.octahedral
     tri_vertex, tri_legs, scale = (
         (octa.vertex_leg, octa.vertex_legs, octa.scale) if octa else _NO_OCTAHEDRAL
@@ -75,8 +83,9 @@ def evaluate_box(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = 
         tri_legs,
         scale,
         out6,
+        counts,
     )
-    return out6.reshape(box_shape), int(evaluated), False
+    return out6.reshape(box_shape), int(evaluated), False, counts
 
 
 class EvaluateChunk(ChunkTask):
@@ -91,9 +100,10 @@ class EvaluateChunk(ChunkTask):
     def __call__(self, index):
         state = self.array("state", "r+")
         slices = chunk_slices(index, state.chunks, self.grid.shape)
-        block, evaluated, skipped = evaluate_box(self.mechanism, self.grid, slices, skip=self.skip)
-        positive = int(np.count_nonzero(block == 1))
-        negative = int(np.count_nonzero(block == -1))
+        block, evaluated, skipped, counts = evaluate_box_counted(
+            self.mechanism, self.grid, slices, skip=self.skip
+        )
+        positive, negative = int(counts[0]), int(counts[1])
         if positive or negative:  # all-zero chunks are never written (fill value 0)
             state.blocks[index] = block
         return np.array([positive, negative, evaluated, int(skipped)], dtype=np.int64)

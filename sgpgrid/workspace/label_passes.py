@@ -32,7 +32,7 @@ from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.checkpoint import Checkpoint, checkpoint_key, remove_checkpoint
 from sgpgrid.workspace.chunking import all_chunks, flat_chunk
 from sgpgrid.workspace.chunking import chunk_grid as _chunk_grid
-from sgpgrid.workspace.codecs import label_codec
+from sgpgrid.workspace.codecs import RECORD_CONFIG, label_codec
 from sgpgrid.workspace.executor import Execution
 from sgpgrid.workspace.stage import run_pending
 
@@ -377,6 +377,7 @@ def relabel_pass(
             fill_value=0,
             compressors=label_codec(),
             dimension_names=state.metadata.dimension_names,
+            config=RECORD_CONFIG,  # only chunks with labels are written: no all-zero scan
             overwrite=True,
         )
     task = RelabelTask(state, labels, resolved, chunk_grid(state))

@@ -192,6 +192,9 @@ class Workspace:
             fill_value=0,
             compressors=codec or state_codec(),
             dimension_names=self.dimension_names,
+            # every stage writes only the chunks that hold data (the evaluation record says
+            # which): Zarr's scan of each chunk for "all fill value" would find nothing
+            config=RECORD_CONFIG,
         )
 
     @property

@@ -66,6 +66,7 @@ def test_octahedral_closed_form_gives_the_general_kernels_states(paper):
             octa.vertex_legs,
             octa.scale if closed_form else 0.0,  # scale 0 selects the general 6 x 6 kernel
             out,
+            np.zeros(2, np.int64),
         )
         outs.append(out)
     assert np.count_nonzero(outs[0]) > 1000

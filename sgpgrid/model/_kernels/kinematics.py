@@ -107,6 +107,22 @@ def twist_rows(x, y, z, rm, offsets, out):
 
 
 @serial
+def twist_bound(x, y, z, rm, offsets):
+    """Hadamard's bound of K at ``(x, y, z)``, as :func:`twist_rows` returns it (the same
+    arithmetic, so the same bits), without filling K: for the 3-3 closed form."""
+    bound = 1.0
+    for i in range(6):
+        ux = x + offsets[i, 0]
+        uy = y + offsets[i, 1]
+        uz = z + offsets[i, 2]
+        mx = uy * rm[i, 2] - uz * rm[i, 1]
+        my = uz * rm[i, 0] - ux * rm[i, 2]
+        mz = ux * rm[i, 1] - uy * rm[i, 0]
+        bound *= math.sqrt(ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz)
+    return bound
+
+
+@serial
 def state_from_det(det, bound):
     """The aspect (docs/model.md 4): 0 if det K is zero to within rounding, else its sign."""
     if abs(det) <= SINGULAR_RTOL * bound:

@@ -45,7 +45,14 @@ def det_k_octahedral(px, py, pz, rm, base, tri_vertex, tri_legs, m4):
     ``tri_vertex[j]`` is a leg whose platform anchor is vertex j; ``tri_legs[j]`` are the two
     legs meeting at vertex j (their base anchors span the vertex's leg-pair plane).
     """
-    v = np.empty((3, 3))
+    return det_k_octahedral_into(px, py, pz, rm, base, tri_vertex, tri_legs, m4, np.empty((3, 3)))
+
+
+@serial
+def det_k_octahedral_into(px, py, pz, rm, base, tri_vertex, tri_legs, m4, v):
+    """:func:`det_k_octahedral` with the platform vertices' scratch ``v`` (3 x 3) given: the
+    evaluation kernel calls it for every node inside the legs, where an allocation per call
+    was a fifth of the time."""
     for j in range(3):
         leg = tri_vertex[j]
         v[j, 0] = px + rm[leg, 0]

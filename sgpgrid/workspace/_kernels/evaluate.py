@@ -4,8 +4,17 @@ The box is given by its node coordinates per axis. Orientation loops are outermo
 rotation is computed once per orientation; positions are pruned with exact-preserving tests:
 a partial sum of squares only grows, so once ``(x + c_x)^2`` (or ``+ (y + c_y)^2``) exceeds
 ``leg_max^2`` by a margin, that leg is out for every node below it and the node is skipped
-without changing any result. Along z, the nodes outside the interval where all six legs can
-still be shorter than ``leg_max`` (padded by one node) are skipped the same way.
+without changing any result.
+
+Output-sensitive along z: at each ``(x, y)`` the nodes where all six legs can lie in their
+limits are the intersection of six spherical shells cut by the line, i.e. the outer window
+where every leg can be shorter than ``leg_max`` minus, per leg, the *hole* where it is
+certainly shorter than ``leg_min``. Both are computed exactly per row and shrunk inwards by a
+margin and one node, so that no node that passes the exact test :func:`legs_inside` is ever
+skipped: the states are bit-identical to the plain kernel's (:mod:`evaluate_plain`), only the
+nodes tested change. On Table 2's grid most tested nodes of the plain kernel fell in holes.
+The kernel also counts the positive and negative states it writes, so the caller need not
+scan the chunk again.
 """
 
 from __future__ import annotations
@@ -16,15 +25,16 @@ import numpy as np
 
 from sgpgrid._jit import serial
 from sgpgrid.model._kernels.kinematics import (
+    SINGULAR_RTOL,
     anchor_offsets,
     det6,
-    legs_inside,
     rotated_anchors,
     rotation,
     state_from_det,
+    twist_bound,
     twist_rows,
 )
-from sgpgrid.model._kernels.octahedral import det_k_octahedral
+from sgpgrid.model._kernels.octahedral import det_k_octahedral_into
 
 # Relative margin on leg_max^2 for pruning: far above rounding, far below a cell width.
 _PRUNE_MARGIN = 1e-9
@@ -32,7 +42,7 @@ _PRUNE_MARGIN = 1e-9
 
 @serial
 def evaluate_block(
-    nodes, z_step, base, platform, leg_min, leg_max, tri_vertex, tri_legs, octa_scale, out
+    nodes, z_step, base, platform, leg_min, leg_max, tri_vertex, tri_legs, octa_scale, out, counts
 ):
     """Write the state of every node of a box into ``out``; return the nodes evaluated.
 
@@ -51,6 +61,8 @@ def evaluate_block(
         ``octa_scale == 0`` selects the general 6 x 6 determinant.
     out : int8 array, shape of the six node arrays
         Zeroed by the caller; receives +1 / -1 / 0.
+    counts : int64 array (2,)
+        Zeroed by the caller; receives the numbers of +1 and -1 states written.
 
     Returns
     -------
@@ -82,19 +94,36 @@ def evaluate_block(
                     tri_legs,
                     octa_scale,
                     out[:, :, :, ia, ib, ig],
+                    counts,
                 )
     return evaluated
 
 
 @serial
 def _positions(
-    xs, ys, zs, z_step, rm, c, base, leg_min, leg_max, tri_vertex, tri_legs, octa_scale, out
+    xs,
+    ys,
+    zs,
+    z_step,
+    rm,
+    c,
+    base,
+    leg_min,
+    leg_max,
+    tri_vertex,
+    tri_legs,
+    octa_scale,
+    out,
+    counts,
 ):
     """States of the position nodes at one orientation (anchors ``rm``, offsets ``c``)."""
     k = np.empty((6, 6))
     m4 = np.empty((4, 4))
     dx2 = np.empty(6)
     window = np.empty(2, np.int64)
+    holes = np.empty((6, 2), np.int64)
+    vertices = np.empty((3, 3))
+    hole2 = leg_min * leg_min * (1.0 - _PRUNE_MARGIN)
     prune2 = leg_max * leg_max * (1.0 + _PRUNE_MARGIN)
     evaluated = 0
     for ix in range(xs.shape[0]):
@@ -111,18 +140,109 @@ def _positions(
         for iy in range(ys.shape[0]):
             if not _z_window(ys[iy], c, dx2, prune2, zs, z_step, window):
                 continue
-            for iz in range(window[0], window[1] + 1):
-                y, z = ys[iy], zs[iz]
-                if not legs_inside(x, y, z, c, leg_min, leg_max):
+            y = ys[iy]
+            n_holes = _z_holes(y, c, dx2, hole2, zs, z_step, holes)
+            iz, h = window[0], 0
+            while iz <= window[1]:
+                while h < n_holes and holes[h, 1] < iz:
+                    h += 1
+                if h < n_holes and holes[h, 0] <= iz:
+                    iz = holes[h, 1] + 1  # every node up to there has a leg below leg_min
+                    continue
+                z = zs[iz]
+                iz += 1
+                if not _legs_inside(x, y, z, c, leg_min, leg_max):
                     continue
                 evaluated += 1
-                bound = twist_rows(x, y, z, rm, c, k)
                 if octa_scale != 0.0:
-                    det = octa_scale * det_k_octahedral(x, y, z, rm, base, tri_vertex, tri_legs, m4)
+                    det = octa_scale * det_k_octahedral_into(
+                        x, y, z, rm, base, tri_vertex, tri_legs, m4, vertices
+                    )
+                    state = _state_of(det, x, y, z, rm, c)
                 else:
-                    det = det6(k)
-                out[ix, iy, iz] = state_from_det(det, bound)
+                    bound = twist_rows(x, y, z, rm, c, k)  # fills K: before det6 reads it
+                    state = state_from_det(det6(k), bound)
+                out[ix, iy, iz - 1] = state
+                if state == 1:
+                    counts[0] += 1
+                elif state == -1:
+                    counts[1] += 1
     return evaluated
+
+
+_CERTAIN = 1e-12  # relative: far above the rounding of the squared forms below
+
+
+@serial
+def _legs_inside(x, y, z, offsets, leg_min, leg_max):
+    """:func:`legs_inside`, bit for bit, with a square root only near a limit: ``rho^2``
+    clear of both squared limits by the relative margin decides without one."""
+    low2, high2 = leg_min * leg_min, leg_max * leg_max
+    for i in range(6):
+        ux = x + offsets[i, 0]
+        uy = y + offsets[i, 1]
+        uz = z + offsets[i, 2]
+        r2 = ux * ux + uy * uy + uz * uz
+        if low2 * (1.0 + _CERTAIN) < r2 < high2 * (1.0 - _CERTAIN):
+            continue
+        if r2 < low2 * (1.0 - _CERTAIN) or r2 > high2 * (1.0 + _CERTAIN):
+            return False
+        rho = math.sqrt(r2)
+        if not (leg_min < rho < leg_max):
+            return False
+    return True
+
+
+@serial
+def _state_of(det, x, y, z, rm, offsets):
+    """:func:`state_from_det` with Hadamard's bound, bit for bit, with one square root
+    instead of six unless ``|det|`` is within the margin of the threshold."""
+    product = 1.0
+    for i in range(6):
+        ux = x + offsets[i, 0]
+        uy = y + offsets[i, 1]
+        uz = z + offsets[i, 2]
+        mx = uy * rm[i, 2] - uz * rm[i, 1]
+        my = uz * rm[i, 0] - ux * rm[i, 2]
+        mz = ux * rm[i, 1] - uy * rm[i, 0]
+        product *= ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz
+    threshold = SINGULAR_RTOL * math.sqrt(product)
+    if abs(det) > threshold * (1.0 + _CERTAIN):
+        return 1 if det > 0.0 else -1
+    if abs(det) < threshold * (1.0 - _CERTAIN):
+        return 0
+    return state_from_det(det, twist_bound(x, y, z, rm, offsets))
+
+
+@serial
+def _z_holes(y, c, dx2, hole2, zs, z_step, holes):
+    """Node ranges ``holes[:k]`` (inclusive, sorted by start) where some leg is certainly
+    shorter than ``leg_min``; returns ``k``.
+
+    Leg ``i`` is shorter than ``leg_min`` for ``|z + c_z| < r`` with ``r^2 = hole2 - dxy2``
+    (``hole2`` is ``leg_min^2`` shrunk by the margin); the node range is shrunk by one node
+    at each end, so rounding in the node positions can never drop a node that is inside.
+    """
+    if z_step <= 0.0:
+        return 0
+    k = 0
+    for i in range(6):
+        uy = y + c[i, 1]
+        rest = hole2 - dx2[i] - uy * uy
+        if rest <= 0.0:
+            continue
+        r = math.sqrt(rest)
+        first = int(math.ceil((-c[i, 2] - r - zs[0]) / z_step)) + 1
+        last = int(math.floor((-c[i, 2] + r - zs[0]) / z_step)) - 1
+        if first > last:
+            continue
+        j = k  # insertion by start: at most six ranges
+        while j > 0 and holes[j - 1, 0] > first:
+            holes[j, 0], holes[j, 1] = holes[j - 1, 0], holes[j - 1, 1]
+            j -= 1
+        holes[j, 0], holes[j, 1] = first, last
+        k += 1
+    return k
 
 
 @serial
