@@ -1,23 +1,27 @@
 """Run configurations: YAML -> frozen dataclasses, validated here and only here.
 
-Every error names the file, the key and what is wrong, and is raised before anything is
-written. Angles are degrees in YAML and radians everywhere else.
+Every error is one line naming the file, the key and what is wrong, shows at most a short
+prefix of a value, and is raised before anything is written. Angles are degrees in YAML and
+radians everywhere else.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
 from sgpgrid import paper
-from sgpgrid.errors import ConfigError, GridError
+from sgpgrid.app.yaml_loader import Refused, parse_yaml, yaml_message
+from sgpgrid.errors import ConfigError, GridError, MechanismError
 from sgpgrid.model import Mechanism
 from sgpgrid.workspace import AXES, Grid
+from sgpgrid.workspace.grid import cell_count_problem, short_repr
 
 PRESETS = {"paper33": Mechanism.paper}
 STAGES = ("evaluate", "label", "clearance", "volume", "figures", "plan", "assembly")
@@ -28,6 +32,11 @@ _ASSEMBLY_KEYS = {"pose", "target", "seed", "time_limit", "cost"}
 _PLAN_KEYS = {"start", "goal", "seed", "time_limit", "cost", "clearance_weight"}
 _MECH_KEYS = {"preset", "base", "platform", "leg_limits", "name"}
 _GRID_KEYS = set(AXES) | {"n", "orientation"}
+ANGLE_LIMITS = {"alpha": 180, "beta": 90, "gamma": 180}  # degrees: one turn, beta half of one
+MAX_NAME = 200  # characters of `name`, a directory name under results/
+# absolute outputs refused: writing a store there would litter (or, as root, damage) the system
+_SYSTEM_ROOTS = {"/", "/etc", "/usr", "/bin", "/sbin", "/proc", "/sys", "/dev", "/boot", "/var"}
+_SYSTEM_ROOTS |= {"/root"}
 
 
 @dataclass(frozen=True)
@@ -106,10 +115,14 @@ class Config:
 def load_config(path: str | Path) -> Config:
     """Load and validate a YAML run configuration.
 
+    The YAML is read strictly (:class:`~sgpgrid.app.yaml_loader.ConfigLoader`): duplicate
+    keys, aliases that expand beyond ``MAX_EXPANDED`` nodes and deep nesting are refused,
+    and numbers such as ``1e5`` are numbers.
+
     Raises
     ------
     ConfigError
-        With the file, the key and what is wrong.
+        With the file, the key (or line) and what is wrong, on one line.
     """
     path = Path(path)
     try:
@@ -119,52 +132,125 @@ def load_config(path: str | Path) -> Config:
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     try:
-        data = yaml.safe_load(text)
+        data = parse_yaml(text)
+    except Refused as exc:
+        raise ConfigError(f"{path}: {yaml_message(exc)}") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+        raise ConfigError(f"{path}: not valid YAML: {yaml_message(exc)}") from None
     return config_from_dict(data, source=str(path))
 
 
 def config_from_dict(data: Any, *, source: str = "<api>") -> Config:
-    """Validate a config mapping (as loaded from YAML) into a :class:`Config`."""
+    """Validate a config mapping (as loaded from YAML) into a :class:`Config`.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source`` and the key: unknown keys, wrong types, angles beyond +-180 degrees
+        (beta +-90), grids beyond :data:`~sgpgrid.workspace.grid.MAX_CELLS` cells, degenerate
+        mechanisms, names that are not plain file names, outputs outside the working
+        directory or at a system directory.
+    """
     err = _Errors(source)
     if not isinstance(data, dict):
         raise err("", f"the config must be a mapping, got {type(data).__name__}")
     err.unknown_keys("", data, _TOP_KEYS)
-    name = data.get("name", Path(source).stem if source != "<api>" else "run")
-    if not isinstance(name, str) or not name:
-        raise err("name", "must be a non-empty string")
+    name = _name(data, err)
     mechanism = _mechanism(data.get("mechanism", {"preset": "paper33"}), err)
     grid = _grid(data.get("grid"), err)
     chunks = _chunks(data.get("chunks", "auto"), grid, err)
-    output = data.get("output", f"results/{name}")
-    if not isinstance(output, str) or not output:
-        raise err("output", "must be a directory path (a string)")
-    output_path = Path(output)  # relative paths are relative to where the user runs
+    output_path = _output(data.get("output", f"results/{name}"), err)
     plan = _plan(data["plan"], err) if "plan" in data else None
     assembly = _assembly(data["assembly"], err) if "assembly" in data else None
-    default = [*DEFAULT_STAGES, *(["plan"] if plan else []), *(["assembly"] if assembly else [])]
-    stages = data.get("stages", default)
-    if not isinstance(stages, list) or not all(isinstance(s, str) for s in stages):
-        raise err("stages", f"must be a list of stage names from {list(STAGES)}")
-    for s in stages:
-        if s not in STAGES:
-            raise err("stages", f"unknown stage {s!r}; choose from {list(STAGES)}")
-    if len(set(stages)) != len(stages) or stages != sorted(stages, key=STAGES.index):
-        raise err("stages", f"each stage at most once, in the order {list(STAGES)}")
-    if "plan" in stages and (plan is None or plan.start is None or plan.goal is None):
-        raise err("plan", "the plan stage needs a plan: section with start and goal")
-    if "assembly" in stages and (assembly is None or assembly.pose is None):
-        raise err("assembly", "the assembly stage needs an assembly: section with a pose")
+    stages = _stages(data, plan, assembly, err)
     if ("plan" in stages or "assembly" in stages) and grid.ndim != 6:
         raise err("grid", "planning needs a 6-axis grid (give alpha, beta and gamma)")
     return Config(name, mechanism, grid, chunks, output_path, tuple(stages), source, plan, assembly)
 
 
 def pose_from_degrees(value, key: str, source: str = "<api>") -> tuple[float, ...]:
-    """A pose given as YAML or on the command line (angles in degrees), in radians."""
-    x = _vector(value, 6, key, _Errors(source))
+    """A pose given as YAML or on the command line (angles in degrees), in radians.
+
+    Raises
+    ------
+    ConfigError
+        Unless ``value`` is 6 finite numbers with alpha and gamma within +-180 degrees and
+        beta within +-90.
+    """
+    err = _Errors(source)
+    x = _vector(value, 6, key, err)
+    for i, axis in enumerate(AXES[3:], start=3):
+        _check_degrees(x[i], axis, f"{key}[{i}]", err)
     return tuple(x[:3]) + tuple(math.radians(a) for a in x[3:])
+
+
+def _name(data: dict, err: _Errors) -> str:
+    """``name``, or the file's stem: a plain file name, since it names the output directory."""
+    given = "name" in data
+    name = data["name"] if given else (Path(err.source).stem if err.source != "<api>" else "run")
+    hint = "" if given else " (taken from the file name; give a name: key)"
+    if not isinstance(name, str) or not name:
+        raise err("name", f"must be a non-empty string, got {short_repr(name)}{hint}")
+    control = any(ord(c) < 32 or ord(c) == 127 for c in name)  # NUL, newlines, escapes
+    if name == "." or "/" in name or ".." in name or len(name) > MAX_NAME or control:
+        raise err(
+            "name",
+            f"must be a plain file name (no '/', '..', NUL or control characters, not '.', "
+            f"at most {MAX_NAME} characters), got {short_repr(name)}{hint}",
+        )
+    return name
+
+
+def _output(output, err: _Errors) -> Path:
+    """The output directory: relative ones stay under the working directory (no '..')."""
+    if not isinstance(output, str) or not output:
+        raise err("output", f"must be a directory path (a string), got {short_repr(output)}")
+    if "\0" in output or len(output) > 4096:
+        raise err("output", "must be a path without NUL bytes, at most 4096 characters")
+    path = Path(output)
+    if ".." in path.parts:
+        raise err(
+            "output",
+            f"must not contain '..' (a relative output stays under the directory sgpgrid "
+            f"runs in), got {short_repr(output)}",
+        )
+    problem = _system_directory(output)
+    if problem:
+        raise err("output", f"{short_repr(output)} is {problem}; give a directory of its own")
+    return path
+
+
+def _system_directory(output: str) -> str | None:
+    """What system directory ``output`` is, as written or with symlinks resolved, or None."""
+    home = os.path.expanduser("~")
+    try:
+        candidates = {os.path.abspath(output), os.path.realpath(output)}
+    except OSError:  # no working directory (deleted): only the path as written
+        candidates = {output}
+    for candidate in candidates:
+        candidate = "/" + os.path.normpath(candidate).lstrip("/")  # '//' is '/' here
+        if candidate in _SYSTEM_ROOTS or re.fullmatch(r"/lib[^/]*", candidate):
+            return f"the system directory {candidate}"
+        if home != "~" and candidate in {os.path.normpath(home), os.path.realpath(home)}:
+            return "your home directory itself"
+    return None
+
+
+def _stages(data: dict, plan, assembly, err: _Errors) -> list[str]:
+    default = [*DEFAULT_STAGES, *(["plan"] if plan else []), *(["assembly"] if assembly else [])]
+    stages = data.get("stages", default)
+    if not isinstance(stages, list) or not all(isinstance(s, str) for s in stages):
+        raise err("stages", f"must be a list of stage names from {list(STAGES)}")
+    for s in stages:
+        if s not in STAGES:
+            raise err("stages", f"unknown stage {short_repr(s)}; choose from {list(STAGES)}")
+    if len(set(stages)) != len(stages) or stages != sorted(stages, key=STAGES.index):
+        raise err("stages", f"each stage at most once, in the order {list(STAGES)}")
+    if "plan" in stages and (plan is None or plan.start is None or plan.goal is None):
+        raise err("plan", "the plan stage needs a plan: section with start and goal")
+    if "assembly" in stages and (assembly is None or assembly.pose is None):
+        raise err("assembly", "the assembly stage needs an assembly: section with a pose")
+    return stages
 
 
 def _assembly(data, err: _Errors) -> AssemblyConfig:
@@ -192,13 +278,13 @@ def _plan(data, err: _Errors) -> PlanConfig:
             poses[key] = pose_from_degrees(data[key], f"plan.{key}", err.source)
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise err("plan.seed", f"must be a non-negative integer, got {seed!r}")
+        raise err("plan.seed", f"must be a non-negative integer, got {short_repr(seed)}")
     time_limit = _number(data.get("time_limit", 1.0), "plan.time_limit", err)
     if time_limit < 0:
         raise err("plan.time_limit", f"must be >= 0 seconds, got {time_limit}")
     cost = data.get("cost", True)
     if not isinstance(cost, bool):
-        raise err("plan.cost", f"must be true or false, got {cost!r}")
+        raise err("plan.cost", f"must be true or false, got {short_repr(cost)}")
     weight = _number(data.get("clearance_weight", 2.0), "plan.clearance_weight", err)
     if weight < 0:
         raise err("plan.clearance_weight", f"must be >= 0, got {weight}")
@@ -206,6 +292,8 @@ def _plan(data, err: _Errors) -> PlanConfig:
 
 
 class _Errors:
+    """Makes the one-line ConfigErrors of one source: 'source: key: message'."""
+
     def __init__(self, source: str):
         self.source = source
 
@@ -217,19 +305,33 @@ class _Errors:
         for k in mapping:
             if k not in allowed:
                 prefix = f"{key}." if key else ""
-                raise self(f"{prefix}{k}", f"unknown key; allowed here: {sorted(allowed)}")
+                shown = k if isinstance(k, str) and k.isidentifier() else short_repr(k, 40)
+                raise self(f"{prefix}{shown}", f"unknown key; allowed here: {sorted(allowed)}")
 
 
 def _number(value, key: str, err: _Errors) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise err(key, f"must be a finite number, got {value!r}")
-    return float(value)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise err(key, f"must be a finite number, got {short_repr(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        number = math.inf
+    if not math.isfinite(number):
+        raise err(key, f"must be a finite number, got {short_repr(value)}")
+    return number
 
 
 def _vector(value, length: int, key: str, err: _Errors) -> list[float]:
     if not isinstance(value, list | tuple) or len(value) != length:
-        raise err(key, f"must be a list of {length} numbers, got {value!r}")
+        raise err(key, f"must be a list of {length} numbers, got {short_repr(value)}")
     return [_number(v, f"{key}[{i}]", err) for i, v in enumerate(value)]
+
+
+def _check_degrees(value: float, axis: str, key: str, err: _Errors) -> None:
+    """Alpha and gamma within one turn, beta within half a turn: wider counts poses twice."""
+    limit = ANGLE_LIMITS[axis]
+    if abs(value) > limit:
+        raise err(key, f"{axis} must lie within [-{limit}, {limit}] degrees, got {value:g}")
 
 
 def _mechanism(data, err: _Errors) -> Mechanism:
@@ -238,16 +340,32 @@ def _mechanism(data, err: _Errors) -> Mechanism:
     err.unknown_keys("mechanism", data, _MECH_KEYS)
     limits = data.get("leg_limits", list(paper.LEG_LIMITS))
     leg_min, leg_max = _vector(limits, 2, "mechanism.leg_limits", err)
-    if not 0 <= leg_min < leg_max:
-        raise err("mechanism.leg_limits", f"need 0 <= leg_min < leg_max, got {limits}")
+    if not 0 < leg_min < leg_max:
+        raise err(
+            "mechanism.leg_limits", f"need 0 < leg_min < leg_max, got [{leg_min:g}, {leg_max:g}]"
+        )
     if "preset" in data:
         if "base" in data or "platform" in data:
             raise err("mechanism", "give either 'preset' or 'base' and 'platform', not both")
         preset = data["preset"]
         if not isinstance(preset, str) or preset not in PRESETS:
-            raise err("mechanism.preset", f"unknown preset {preset!r}; choose from {list(PRESETS)}")
+            raise err(
+                "mechanism.preset",
+                f"unknown preset {short_repr(preset)}; choose from {list(PRESETS)}",
+            )
         m = PRESETS[preset]()
-        return Mechanism(m.base, m.platform, leg_min, leg_max, name=preset)
+        anchors, name = {"base": m.base, "platform": m.platform}, preset
+    else:
+        anchors, name = _anchor_rows(data, err), data.get("name", "custom")
+        if not isinstance(name, str):
+            raise err("mechanism.name", f"must be a string, got {short_repr(name)}")
+    try:
+        return Mechanism(anchors["base"], anchors["platform"], leg_min, leg_max, name=name)
+    except MechanismError as exc:  # degenerate geometry: the message says which legs or body
+        raise err("mechanism", str(exc)) from None
+
+
+def _anchor_rows(data: dict, err: _Errors) -> dict[str, list[list[float]]]:
     if "base" not in data or "platform" not in data:
         raise err("mechanism", "needs 'preset', or both 'base' and 'platform' (6 points each)")
     anchors = {}
@@ -256,10 +374,7 @@ def _mechanism(data, err: _Errors) -> Mechanism:
         if not isinstance(rows, list) or len(rows) != 6:
             raise err(f"mechanism.{part}", "must be a list of 6 points [x, y, z], one per leg")
         anchors[part] = [_vector(r, 3, f"mechanism.{part}[{i}]", err) for i, r in enumerate(rows)]
-    name = data.get("name", "custom")
-    if not isinstance(name, str):
-        raise err("mechanism.name", "must be a string")
-    return Mechanism(anchors["base"], anchors["platform"], leg_min, leg_max, name=name)
+    return anchors
 
 
 def _grid(data, err: _Errors) -> Grid:
@@ -270,41 +385,66 @@ def _grid(data, err: _Errors) -> Grid:
     if angles and len(angles) != 3:
         raise err("grid", "give all three of alpha, beta, gamma, or none (fixed orientation)")
     axes = AXES if angles else AXES[:3]
+    lower, upper = _grid_bounds(data, axes, err)
+    counts = _grid_counts(data, len(axes), err)
+    orientation = (0.0, 0.0, 0.0)
+    if "orientation" in data:
+        if angles:
+            raise err("grid.orientation", "only for a fixed-orientation (x, y, z) grid")
+        degrees = _vector(data["orientation"], 3, "grid.orientation", err)
+        for i, (axis, value) in enumerate(zip(AXES[3:], degrees, strict=True)):
+            _check_degrees(value, axis, f"grid.orientation[{i}]", err)
+        orientation = tuple(math.radians(a) for a in degrees)
+    try:
+        return Grid(lower, upper, counts, orientation)
+    except GridError as exc:  # pragma: no cover - the checks above cover Grid's own
+        raise err("grid", str(exc)) from None
+
+
+def _grid_bounds(data: dict, axes, err: _Errors) -> tuple[list[float], list[float]]:
+    """Bounds per axis, angles range-checked in degrees and returned in radians."""
     for a in axes:
         if a not in data:
             raise err(f"grid.{a}", "missing: give [lower, upper]")
     lower, upper = [], []
     for a in axes:
-        lo, hi = _vector(data[a], 2, f"grid.{a}", err)
+        bounds = _vector(data[a], 2, f"grid.{a}", err)
+        if a in ANGLE_LIMITS:
+            for i, value in enumerate(bounds):
+                _check_degrees(value, a, f"grid.{a}[{i}]", err)
+        lo, hi = bounds
         if lo >= hi:
             raise err(f"grid.{a}", f"lower bound {lo} must be below upper bound {hi}")
         if not math.isfinite(hi - lo):
             raise err(f"grid.{a}", f"the range {hi - lo} is not a finite number")
-        scale = math.pi / 180 if a in AXES[3:] else 1.0  # degrees in YAML, radians in the API
+        scale = math.pi / 180 if a in ANGLE_LIMITS else 1.0  # degrees in YAML, radians in the API
         lower.append(lo * scale)
         upper.append(hi * scale)
+    return lower, upper
+
+
+def _grid_counts(data: dict, ndim: int, err: _Errors) -> list[int]:
+    """Nodes per axis: 2 to MAX_NODES each, and at most MAX_CELLS cells in all."""
     if "n" not in data:
         raise err("grid.n", "missing: nodes per axis (one integer, or one per axis)")
     n = data["n"]
     counts = n if isinstance(n, list) else [n]
     for i, k in enumerate(counts):
         if isinstance(k, bool) or not isinstance(k, int):
-            raise err("grid.n", f"must be integers, got {k!r}")
+            raise err("grid.n", f"must be integers, got {short_repr(k)}")
         if k < 2:
-            raise err("grid.n", f"must be at least 2 on every axis, got {k} (axis {i})")
+            raise err("grid.n", f"must be at least 2 on every axis, got {short_repr(k)} (axis {i})")
         if k > MAX_NODES:
-            raise err("grid.n", f"at most {MAX_NODES} nodes per axis, got {k} (axis {i})")
-    if isinstance(n, list) and len(n) != len(axes):
-        raise err("grid.n", f"give one integer or {len(axes)}, got {len(n)}")
-    orientation = (0.0, 0.0, 0.0)
-    if "orientation" in data:
-        if angles:
-            raise err("grid.orientation", "only for a fixed-orientation (x, y, z) grid")
-        orientation = tuple(np.deg2rad(_vector(data["orientation"], 3, "grid.orientation", err)))
-    try:
-        return Grid(lower, upper, counts if len(counts) > 1 else counts[0], orientation)
-    except GridError as exc:  # pragma: no cover - the checks above cover Grid's own
-        raise err("grid", str(exc)) from None
+            raise err(
+                "grid.n", f"at most {MAX_NODES} nodes per axis, got {short_repr(k)} (axis {i})"
+            )
+    if isinstance(n, list) and len(n) != ndim:
+        raise err("grid.n", f"give one integer or {ndim}, got {len(n)}")
+    counts = counts * ndim if len(counts) == 1 else counts
+    problem = cell_count_problem(counts)  # before any store exists
+    if problem:
+        raise err("grid.n", problem)
+    return counts
 
 
 def _chunks(value, grid: Grid, err: _Errors) -> tuple[int, ...] | None:
@@ -314,5 +454,5 @@ def _chunks(value, grid: Grid, err: _Errors) -> tuple[int, ...] | None:
         raise err("chunks", f"must be 'auto' or a list of {grid.ndim} positive integers")
     for c in value:
         if isinstance(c, bool) or not isinstance(c, int) or c < 1:
-            raise err("chunks", f"must be positive integers, got {c!r}")
+            raise err("chunks", f"must be positive integers, got {short_repr(c)}")
     return tuple(min(c, n) for c, n in zip(value, grid.n, strict=True))

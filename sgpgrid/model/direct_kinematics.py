@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sgpgrid.errors import SgpgridError
+from sgpgrid.errors import InputError, SgpgridError
 from sgpgrid.model._kernels import dk as _k
 
 
@@ -32,7 +32,7 @@ class DKConvergenceError(SgpgridError, RuntimeError):
     """Newton did not converge from the given guess (or the eigenvalue iteration failed)."""
 
 
-class LegsError(SgpgridError, ValueError):
+class LegsError(InputError):
     """Invalid DK input: wrong shape, NaN or inf, non-positive legs or tolerances."""
 
 

@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from itertools import combinations
 
 import numpy as np
 
 from sgpgrid import paper
+from sgpgrid.errors import InputError, MechanismError
 from sgpgrid.model import direct_kinematics as _dk
 from sgpgrid.model._kernels import kinematics as _k
 from sgpgrid.model.octahedral import Octahedral, detect_octahedral
 
 _FLOAT = np.float64
+# Anchors closer than this fraction of the mechanism's size count as one point (and a body
+# this thin as a line): far above rounding, far below any real design's tolerances.
+_COINCIDENT = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,12 +35,20 @@ class Mechanism:
     name : str, optional
         A label stored with workspaces.
 
+    Raises
+    ------
+    MechanismError
+        For anchors that are not a finite ``(6, 3)`` array, leg limits that are not
+        ``0 < leg_min < leg_max < inf``, or a geometry singular at every pose (see
+        :func:`degeneracy`).
+
     Notes
     -----
-    Any 6-6, 6-3 or 3-3 geometry is accepted. When three distinct platform and three distinct
-    base anchors are each shared by two legs in the octahedral pattern, a closed form of det K
-    (docs/model.md, section 5) is used in the grid kernels; its scale is calibrated against the
-    general 6 x 6 determinant at construction, so both give the same states.
+    Any 6-6, 6-3 or 3-3 geometry that is not singular at every pose is accepted. When three
+    distinct platform and three distinct base anchors are each shared by two legs in the
+    octahedral pattern, a closed form of det K (docs/model.md, section 5) is used in the grid
+    kernels; its scale is calibrated against the general 6 x 6 determinant at construction, so
+    both give the same states.
     """
 
     base: np.ndarray
@@ -44,16 +58,13 @@ class Mechanism:
     name: str = "custom"
 
     def __post_init__(self):
-        base = np.ascontiguousarray(self.base, dtype=_FLOAT)
-        platform = np.ascontiguousarray(self.platform, dtype=_FLOAT)
-        for label, arr in (("base", base), ("platform", platform)):
-            if arr.shape != (6, 3):
-                raise ValueError(f"{label} anchors must have shape (6, 3), got {arr.shape}")
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"{label} anchors must be finite")
-        leg_min, leg_max = float(self.leg_min), float(self.leg_max)
-        if not (0.0 <= leg_min < leg_max and np.isfinite(leg_max)):
-            raise ValueError(f"need 0 <= leg_min < leg_max, got {leg_min} and {leg_max}")
+        base, platform = _anchors(self.base, "base"), _anchors(self.platform, "platform")
+        leg_min, leg_max = _leg_limits(self.leg_min, self.leg_max)
+        if not isinstance(self.name, str):
+            raise MechanismError(f"name must be a string, got {type(self.name).__name__}")
+        problem = degeneracy(base, platform)
+        if problem:
+            raise MechanismError(problem)
         base.setflags(write=False)
         platform.setflags(write=False)
         object.__setattr__(self, "base", base)
@@ -75,6 +86,8 @@ class Mechanism:
         return cls(base, platform, *paper.LEG_LIMITS, name="paper33")
 
     # -- kinematics -------------------------------------------------------------------------
+    # ik, det_b, det_k and state raise InputError for poses that are not a finite (..., 6)
+    # array of numbers; the message names the argument and the first bad entry.
     def ik(self, poses) -> np.ndarray:
         """Leg lengths of pose(s) ``(..., 6)`` (radians) -> ``(..., 6)``."""
         flat, shape = _as_pose_batch(poses)
@@ -191,13 +204,142 @@ def aspect(mechanism: Mechanism, poses) -> np.ndarray:
 
     The sign of det K, not det B, so that poses at beta = +-90 degrees (gimbal lock of the
     Euler angles) get a defined state; ``|det K| <= 1e-9 * prod |K_i|`` counts as singular.
+
+    Raises
+    ------
+    InputError
+        If ``mechanism`` is not a :class:`Mechanism`, or ``poses`` is not a finite array of
+        shape ``(6,)`` or ``(..., 6)``.
     """
+    if not isinstance(mechanism, Mechanism):
+        raise InputError(f"mechanism must be a Mechanism, got {type(mechanism).__name__}")
     return mechanism.state(poses)
 
 
+def degeneracy(base: np.ndarray, platform: np.ndarray) -> str | None:
+    """Why legs between these anchors are singular at every pose, or None (docs/model.md 1.5).
+
+    Parameters
+    ----------
+    base, platform : ndarray, shape (6, 3)
+        Finite anchors in leg order.
+
+    Returns
+    -------
+    str or None
+        A one-line reason: the anchors of one body on one line (the platform can turn about
+        it), two legs with both ends equal (two equal rows of K), or four legs sharing one
+        anchor (four lines through a point are linearly dependent). The 3-3 pattern, each
+        anchor shared by two legs, is not degenerate.
+    """
+    size = max(_radius(base), _radius(platform))
+    tol = _COINCIDENT * size
+    for label, points in (("base", base), ("platform", platform)):
+        groups = _coincident_groups(points, tol)
+        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        if spread[1] <= tol:
+            count = f"{len(groups)} distinct point{'s' if len(groups) > 1 else ''}"
+            return (
+                f"{label}: the anchors lie on one line ({count}), so the platform can turn "
+                "about it at every pose; give at least 3 anchors not on one line"
+            )
+        shared = next((g for g in groups if len(g) > 3), None)
+        if shared:
+            return (
+                f"{label}: legs {_legs_text(shared)} share one anchor; four leg lines through "
+                "a point make every pose singular, at most 3 legs may share an anchor"
+            )
+    for i, j in combinations(range(6), 2):
+        if _distance(base[i], base[j]) <= tol and _distance(platform[i], platform[j]) <= tol:
+            return (
+                f"legs {i + 1} and {j + 1} join the same base and platform anchors, so every "
+                "pose is singular; each leg needs its own pair of anchors"
+            )
+    return None
+
+
+def _anchors(value, label: str) -> np.ndarray:
+    """A private finite float64 copy of ``(6, 3)`` anchors (a copy: callers keep theirs)."""
+    try:
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "iufO":
+            raise TypeError
+        arr = np.array(arr, dtype=_FLOAT, order="C")
+    except (TypeError, ValueError):
+        raise MechanismError(
+            f"{label}: anchors must be numbers, an array of shape (6, 3), "
+            f"got {type(value).__name__}"
+        ) from None
+    if arr.shape != (6, 3):
+        raise MechanismError(f"{label}: anchors must have shape (6, 3), got {arr.shape}")
+    bad = np.argwhere(~np.isfinite(arr))
+    if bad.size:
+        i, j = (int(v) for v in bad[0])
+        raise MechanismError(f"{label}: anchors must be finite, got {arr[i, j]} at [{i}, {j}]")
+    return arr
+
+
+def _leg_limits(leg_min, leg_max) -> tuple[float, float]:
+    try:
+        low, high = float(leg_min), float(leg_max)
+    except (TypeError, ValueError):
+        raise MechanismError(
+            f"leg_min and leg_max must be numbers, got {type(leg_min).__name__} "
+            f"and {type(leg_max).__name__}"
+        ) from None
+    if not 0.0 < low < high < math.inf:
+        raise MechanismError(
+            f"leg_min and leg_max: need 0 < leg_min < leg_max, both finite, got {low} and {high}"
+        )
+    return low, high
+
+
+def _radius(points: np.ndarray) -> float:
+    return float(np.max(np.abs(points - points.mean(axis=0))))
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> float:
+    # the largest coordinate difference: a Euclidean norm would square subnormal differences
+    # to zero and merge points that are distinct
+    return float(np.max(np.abs(a - b)))
+
+
+def _coincident_groups(points: np.ndarray, tol: float) -> list[list[int]]:
+    """Legs grouped by shared anchor: each group's points lie within ``tol`` of its first."""
+    groups: list[list[int]] = []
+    for i, point in enumerate(points):
+        group = next((g for g in groups if _distance(points[g[0]], point) <= tol), None)
+        if group is None:
+            groups.append([i])
+        else:
+            group.append(i)
+    return groups
+
+
+def _legs_text(legs: list[int]) -> str:
+    names = [str(i + 1) for i in legs]
+    return ", ".join(names[:-1]) + " and " + names[-1]
+
+
 def _as_pose_batch(poses) -> tuple[np.ndarray, tuple[int, ...]]:
-    arr = np.asarray(poses, dtype=_FLOAT)
+    """Finite poses ``(..., 6)`` as a contiguous ``(N, 6)`` batch and the leading shape.
+
+    Checked here, not in the kernels: a NaN pose would otherwise come out as state 0.
+    """
+    try:
+        arr = np.asarray(poses)
+        if arr.dtype.kind not in "iufO":
+            raise TypeError
+        arr = arr.astype(_FLOAT, copy=False)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"poses must be numbers, an array of shape (6,) or (..., 6), got {type(poses).__name__}"
+        ) from None
     if arr.ndim == 0 or arr.shape[-1] != 6:
-        raise ValueError(f"poses must have shape (6,) or (..., 6), got {arr.shape}")
+        raise InputError(f"poses must have shape (6,) or (..., 6), got {arr.shape}")
+    finite = np.isfinite(arr)
+    if not finite.all():
+        where = [int(v) for v in np.unravel_index(np.argmin(finite), arr.shape)]
+        raise InputError(f"poses must be finite, got {arr[tuple(where)]} at index {where}")
     shape = arr.shape[:-1]
     return np.ascontiguousarray(arr.reshape(-1, 6)), shape

@@ -208,8 +208,13 @@ def holder_of(path: Path) -> dict | None:
 
 def _locked_message(name: str, path: Path) -> str:
     holder = holder_of(path)
+    for _ in range(10):  # a writer that has just taken the lock is writing its record
+        if holder:
+            break
+        time.sleep(0.05)
+        holder = holder_of(path)
     if not holder:
-        return f"store {name} is being written by another process (lock {path})"
+        return f"store {name} is being written by another process (lock file {path})"
     return (
         f"store {name} is being written by process {holder.get('pid')} on host "
         f"{holder.get('host')} since {holder.get('since')} ({holder.get('command', '')!s:.80}); "

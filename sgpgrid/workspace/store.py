@@ -19,7 +19,7 @@ from zarr.abc.store import Store
 from zarr.storage import LocalStore
 
 from sgpgrid._version import __version__
-from sgpgrid.errors import ConfigMismatchError, StoreError
+from sgpgrid.errors import ConfigMismatchError, StoreDamagedError, StoreError
 from sgpgrid.model import Mechanism
 from sgpgrid.workspace import keyvalue
 from sgpgrid.workspace.blocks import read_block
@@ -92,11 +92,17 @@ class Workspace:
                 f"{STORE_FORMAT}: re-run the config into a new store"
             )
         self.meta = meta
-        definition = meta["workspace"]
-        self.grid = Grid.from_dict(definition["grid"])
-        self.mechanism = Mechanism.from_dict(definition["mechanism"])
-        self.chunks = tuple(definition["chunks"])
-        self.hash = meta["hash"]
+        try:
+            definition = meta["workspace"]
+            self.grid = Grid.from_dict(definition["grid"])
+            self.mechanism = Mechanism.from_dict(definition["mechanism"])
+            self.chunks = tuple(definition["chunks"])
+            self.hash = meta["hash"]
+        except (KeyError, TypeError) as exc:
+            raise StoreDamagedError(
+                f"{self.location}: the store's attributes are damaged (missing {exc}); the "
+                "workspace definition cannot be read"
+            ) from None
 
     @property
     def location(self) -> str:

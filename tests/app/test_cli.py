@@ -41,7 +41,9 @@ def test_info_and_missing_store(tmp_path, capsys):
     capsys.readouterr()
     assert main(["info", str(tmp_path / "out" / "workspace.zarr")]) == 0
     out = capsys.readouterr().out
-    assert "Workspace(" in out and json.loads(out[out.index("{") :])["evaluate"]["complete"]
+    stages = out[out.index("{") : out.rindex("}") + 1]
+    assert "Workspace(" in out and json.loads(stages)["evaluate"]["complete"]
+    assert "records and chunk files: consistent" in out
     assert main(["info", str(tmp_path / "nowhere")]) == 2
     assert "no workspace store" in capsys.readouterr().err
 

@@ -66,7 +66,7 @@ def test_two_evaluations_of_one_output_never_corrupt_it(tmp_path, trial):
     codes = sorted(r.returncode for r in results)
     assert codes == [0, 2], [(r.returncode, r.stderr[-300:]) for r in results]
     loser = next(r for r in results if r.returncode == 2)
-    assert "being written by process" in loser.stderr or "another configuration" in loser.stderr
+    assert "is being written by" in loser.stderr or "another configuration" in loser.stderr
     assert "Traceback" not in loser.stderr
     winner = results.index(next(r for r in results if r.returncode == 0))
     ws = open_workspace(output / "workspace.zarr")
@@ -101,7 +101,7 @@ def test_label_racing_a_run_leaves_a_correct_labelling(tmp_path):
         assert r.returncode in (0, 2), r.stderr[-500:]
         assert "Traceback" not in r.stderr
         if r.returncode == 2:
-            assert "being written by process" in r.stderr
+            assert "is being written by" in r.stderr
     # whatever the order, a run afterwards completes and the labelling is the reference's
     assert (
         subprocess.run(

@@ -55,7 +55,7 @@ BAD = [
     (variant(grid__z=[0, "two"]), r"grid.z\[1\]: must be a finite number"),
     (variant(grid__alpha=None), "give all three of alpha, beta, gamma"),
     (variant(grid__y=None), "grid.y: missing"),
-    (variant(mechanism__leg_limits=[2.0, 1.0]), "mechanism.leg_limits: need 0 <= leg_min"),
+    (variant(mechanism__leg_limits=[2.0, 1.0]), "mechanism.leg_limits: need 0 < leg_min"),
     (variant(mechanism__leg_limits=[1.0]), "mechanism.leg_limits: must be a list of 2"),
     (variant(mechanism__preset="nope"), "mechanism.preset: unknown preset"),
     (

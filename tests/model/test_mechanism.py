@@ -3,13 +3,16 @@
 import numpy as np
 import pytest
 from helpers import pose_deg
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from reference import det_b_finite_difference, det_k, ik, state
 
 from sgpgrid import Mechanism, aspect
 from sgpgrid import paper as pp
-from sgpgrid.errors import GridError  # noqa: F401  (import check of the public errors)
+from sgpgrid.errors import (
+    GridError,  # noqa: F401  (import check of the public errors)
+    MechanismError,
+)
 
 # the paper's example poses (sgpgrid.paper holds them once; the degrees here check that copy)
 P1, P2, PX1, PX2 = (np.array(p) for p in (pp.P1, pp.P2, pp.PX1, pp.PX2))
@@ -60,6 +63,15 @@ def test_det_b_is_64_cos_beta_det_k(paper):
 finite = st.floats(-1.5, 1.5, allow_nan=False)
 
 
+def mechanism_or_reject(base, platform, leg_min, leg_max):
+    """Drawn geometries that are singular at every pose (collinear anchors, repeated legs)
+    are refused by Mechanism now; hypothesis draws another."""
+    try:
+        return Mechanism(np.array(base), np.array(platform), leg_min, leg_max)
+    except MechanismError:
+        assume(False)
+
+
 @given(
     base=st.lists(st.tuples(finite, finite, st.just(0.0)), min_size=6, max_size=6),
     platform=st.lists(st.tuples(finite, finite, finite), min_size=6, max_size=6),
@@ -73,7 +85,7 @@ finite = st.floats(-1.5, 1.5, allow_nan=False)
     ),
 )
 def test_det_b_matches_finite_differences_on_6_6_geometries(base, platform, pose):
-    mech = Mechanism(np.array(base), np.array(platform), 0.1, 10.0)
+    mech = mechanism_or_reject(base, platform, 0.1, 10.0)
     analytic = mech.det_b(np.array(pose))
     numeric = det_b_finite_difference(mech.base, mech.platform, np.array(pose))
     scale = max(1.0, abs(numeric))
@@ -86,7 +98,7 @@ def test_det_b_matches_finite_differences_on_6_6_geometries(base, platform, pose
     pose=st.tuples(finite, finite, finite, st.floats(-3, 3), st.floats(-3, 3), st.floats(-3, 3)),
 )
 def test_det_k_and_state_match_numpy(base, platform, pose):
-    mech = Mechanism(np.array(base), np.array(platform), 0.5, 2.5)
+    mech = mechanism_or_reject(base, platform, 0.5, 2.5)
     pose = np.array(pose)
     det, bound = mech.det_k(pose)
     ref_det, ref_bound = det_k(mech.base, mech.platform, pose)
@@ -149,18 +161,25 @@ def test_exact_singularities_get_state_zero(paper):
 
 
 def test_determinants_stay_finite_with_subnormal_entries():
-    """Found by hypothesis on a fresh machine: a subnormal pivot made det6 return NaN."""
+    """Found by hypothesis on a fresh machine: a subnormal pivot made det6 return NaN.
+
+    The geometry is degenerate (Mechanism refuses it), so the kernels are called directly.
+    """
+    from sgpgrid.model._kernels.kinematics import det6, det_b_batch, det_k_batch
+
     tiny = 5e-324
     base = np.zeros((6, 3))
     platform = np.zeros((6, 3))
     base[1, 0] = platform[2, 1] = tiny
-    mech = Mechanism(base, platform, 0.1, 10.0)
-    pose = np.array([tiny, 0.0, 1.0, 0.0, tiny, 0.0])
-    assert np.isfinite(mech.det_b(pose))
-    assert np.isfinite(mech.det_k(pose)[0])
+    with pytest.raises(MechanismError, match="one line"):
+        Mechanism(base, platform, 0.1, 10.0)
+    poses = np.array([[tiny, 0.0, 1.0, 0.0, tiny, 0.0]])
+    det_b, det, bound = np.empty(1), np.empty(1), np.empty(1)
+    det_b_batch(poses, base, platform, det_b)
+    det_k_batch(poses, base, platform, det, bound)
+    assert np.isfinite(det_b[0]) and np.isfinite(det[0])
     k = np.diag([tiny, 1.0, 1.0, 1.0, 1.0, 1.0])
     k[1, 0] = 0.0
-    from sgpgrid.model._kernels.kinematics import det6
 
     assert det6(k) == tiny
 
