@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from sgpgrid.planning._kernels.cellset import find_cell
-from sgpgrid.planning._kernels.lattice import lattice_path
+from sgpgrid.planning._kernels.lattice import lattice_search
 from sgpgrid.planning._kernels.shortcut import shortcut_chain
 
 HEURISTIC_WEIGHT = 3  # weighted A*: far fewer cells expanded; the shortcuts straighten it
@@ -34,14 +34,23 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
         ends.append(find_cell(c.cells, np.int64(flat)))
     if min(ends) < 0:
         return None
-    out = np.empty(c.cells.size, np.int32)
+    scratch = _scratch_of(c.cells)
+    out = scratch.out
     n = np.int64(c.cells.size)
     blocked: list[int] = []
     rule = space.state_rule
     for _ in range(ATTEMPTS):
         keys = np.array(sorted(blocked), np.int64)
-        length = lattice_path(
-            c.cells, c.shape, ends[0], ends[1], HEURISTIC_WEIGHT, keys, out, *rule
+        length = lattice_search(
+            c.cells,
+            c.shape,
+            ends[0],
+            ends[1],
+            HEURISTIC_WEIGHT,
+            keys,
+            out,
+            *rule,
+            *scratch.next(),
         )
         if length < 0:
             return None
@@ -54,6 +63,38 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
         a, b = out[failed - 1], out[failed]  # chain index k is lattice position k - 1
         blocked.append(int(min(a, b) * n + max(a, b)))
     return None
+
+
+class _Scratch:
+    """The lattice search's per-cell arrays of one component, kept between searches."""
+
+    def __init__(self, size: int):
+        self.g = np.empty(size, np.int32)
+        self.parent = np.empty(size, np.int32)
+        self.stamp = np.zeros(size, np.int32)
+        self.out = np.empty(size, np.int32)
+        self.generation = 0
+
+    def next(self) -> tuple:
+        """``(g, parent, stamp, generation)`` for a new search."""
+        if self.generation == np.iinfo(np.int32).max:
+            self.stamp[:] = 0
+            self.generation = 0
+        self.generation += 1
+        return self.g, self.parent, self.stamp, self.generation
+
+
+_SCRATCH: dict = {}  # id(cells) -> (cells, _Scratch): the components searched last
+_SCRATCH_KEPT = 4
+
+
+def _scratch_of(cells: np.ndarray) -> _Scratch:
+    entry = _SCRATCH.get(id(cells))
+    if entry is None or entry[0] is not cells:
+        if len(_SCRATCH) >= _SCRATCH_KEPT:
+            _SCRATCH.pop(next(iter(_SCRATCH)))
+        entry = _SCRATCH[id(cells)] = (cells, _Scratch(cells.size))
+    return entry[1]
 
 
 def _shortcut(space, chain: np.ndarray):

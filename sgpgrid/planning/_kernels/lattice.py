@@ -85,23 +85,11 @@ def _grown(heap, size):
 
 
 @serial
-def _expand(
-    pos,
-    g,
-    cells,
-    shape,
-    strides,
-    goal_coords,
-    weight,
-    blocked,
-    here,
-    scratch,
-    heap_key,
-    heap_item,
-    size,
-):
+def _expand(pos, search, cells, shape, strides, goal_coords, weight, blocked, heap, size):
     """Push every step from the closed cell ``pos`` to a face neighbour not yet closed; the
     new heap size, or -1 if the heap is full."""
+    g, _, stamp, generation, here, scratch = search
+    heap_key, heap_item = heap
     n, d = cells.shape[0], shape.shape[0]
     flat = cells[pos]
     _coords(flat, shape, here)
@@ -112,7 +100,7 @@ def _expand(
             if k < 0 or k >= shape[axis]:
                 continue
             other = find_cell(cells, flat + step * strides[axis])
-            if other < 0 or g[other] >= 0:
+            if other < 0 or stamp[other] == generation:
                 continue
             if blocked.shape[0] and _is_blocked(blocked, pos, other, n):
                 continue
@@ -145,6 +133,50 @@ def _step_valid(here, axis, step, lower, spacing, kinematics, aspect, per_cell, 
 def lattice_path(
     cells, shape, start, goal, weight, blocked, out, lower, spacing, kinematics, aspect, per_cell
 ):
+    """:func:`lattice_search` with fresh scratch arrays (one search; O(n) to allocate)."""
+    n = cells.shape[0]
+    g = np.empty(n, np.int32)
+    parent = np.empty(n, np.int32)
+    stamp = np.zeros(n, np.int32)
+    return lattice_search(
+        cells,
+        shape,
+        start,
+        goal,
+        weight,
+        blocked,
+        out,
+        lower,
+        spacing,
+        kinematics,
+        aspect,
+        per_cell,
+        g,
+        parent,
+        stamp,
+        1,
+    )
+
+
+@serial
+def lattice_search(
+    cells,
+    shape,
+    start,
+    goal,
+    weight,
+    blocked,
+    out,
+    lower,
+    spacing,
+    kinematics,
+    aspect,
+    per_cell,
+    g,
+    parent,
+    stamp,
+    generation,
+):
     """Shortest face-connected path of cell positions ``start -> goal``; its length, or -1 if
     none (-2 if the open list outgrew :data:`MAX_HEAP` entries).
 
@@ -154,6 +186,11 @@ def lattice_path(
     state rule each step is checked against at ``per_cell`` samples per cell width (no check
     if ``per_cell < 0``).
 
+    ``g``, ``parent`` and ``stamp`` (int32, one per cell) are scratch kept by the caller
+    between searches: a cell is closed in this search iff ``stamp == generation``, so the
+    arrays need no reset (filling two arrays of a 391 k cell component took longer than
+    most searches). ``generation`` must differ from every value in ``stamp`` when called.
+
     Lazy (as lazy weighted A*): the open list holds steps, and a step is checked only when it
     is popped, i.e. once per cell closed instead of once per neighbour seen.
     """
@@ -162,39 +199,24 @@ def lattice_path(
     strides = np.ones(d, np.int64)
     for i in range(d - 2, -1, -1):
         strides[i] = strides[i + 1] * shape[i + 1]
-    g = np.full(n, -1, np.int32)  # int32: a component of a 41^6 grid has 24 M cells; -1 open
-    parent = np.full(n, -1, np.int32)
     # grown by doubling: most searches close a few hundred cells, and a 64 MB heap
     # allocated per search cost more than the search
     heap_key = np.empty(min(INITIAL_HEAP, MAX_HEAP), np.int64)
     heap_item = np.empty(heap_key.shape[0], np.int64)  # (target * n + source) * 2 d + dir
     goal_coords = np.empty(d, np.int64)
     here = np.empty(d, np.int64)
-    scratch = np.empty(d, np.int64)
+    search = (g, parent, stamp, generation, here, np.empty(d, np.int64))
     pose_a = np.empty(d)
     pose_b = np.empty(d)
     _coords(cells[goal], shape, goal_coords)
-    g[start] = 0
+    g[start], parent[start], stamp[start] = 0, -1, generation
     size = 0
     pos = start
     while pos != goal:
         if size + 2 * d > heap_key.shape[0] and heap_key.shape[0] < MAX_HEAP:
             heap_key, heap_item = _grown(heap_key, size), _grown(heap_item, size)
-        size = _expand(
-            pos,
-            g,
-            cells,
-            shape,
-            strides,
-            goal_coords,
-            weight,
-            blocked,
-            here,
-            scratch,
-            heap_key,
-            heap_item,
-            size,
-        )
+        heap = (heap_key, heap_item)
+        size = _expand(pos, search, cells, shape, strides, goal_coords, weight, blocked, heap, size)
         if size < 0:
             return -2  # the open list outgrew its bound: give up (the caller samples)
         pos = -1
@@ -203,7 +225,7 @@ def lattice_path(
             direction = item % (2 * d)
             source = (item // (2 * d)) % n
             target = item // (2 * d) // n
-            if g[target] >= 0:
+            if stamp[target] == generation:
                 continue  # closed already, by a cheaper step
             _coords(cells[source], shape, here)
             axis, step = direction // 2, 2 * (direction % 2) - 1
@@ -212,9 +234,10 @@ def lattice_path(
             ):
                 continue
             g[target], parent[target], pos = g[source] + 1, source, target
+            stamp[target] = generation
         if pos < 0:
             break
-    if g[goal] < 0:
+    if stamp[goal] != generation:
         return -1
     length = g[goal] + 1
     pos = goal
