@@ -17,7 +17,9 @@ from sgpgrid.planning._kernels.cellset import find_cell
 from sgpgrid.planning._kernels.lattice import lattice_search
 from sgpgrid.planning._kernels.shortcut import shortcut_chain
 
-HEURISTIC_WEIGHT = 3  # weighted A*: far fewer cells expanded; the shortcuts straighten it
+HEURISTIC_WEIGHT = 8  # weighted A*: far fewer cells expanded; the shortcuts straighten it
+# (on 100 + 100 pairs of the 21^6 grid, 8 against 3: median first path 0.48 against 0.52 ms,
+# p95 3.9 against 12.4 ms, slowest 252 against 469 ms; first-path cost +0 % and +1.6 %)
 ATTEMPTS = 4  # lattice searches, each blocking the step that failed the last one: a safety
 # net only, since the search checks its steps (unchecked, one pair of the 21^6 grid needed 17)
 
