@@ -41,19 +41,16 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
     n = np.int64(c.cells.size)
     blocked: list[int] = []
     rule = space.state_rule
-    for _ in range(ATTEMPTS):
+    for attempt in range(ATTEMPTS + 1):
+        # first an unchecked search: its path's steps are checked by the shortcut anyway, and
+        # almost always hold (a checked search spends a step check per cell it closes); if
+        # one fails, the searches that follow check every step they take
+        per_cell = rule[-1] if attempt else -1.0
         keys = np.array(sorted(blocked), np.int64)
         length = lattice_search(
-            c.cells,
-            c.shape,
-            ends[0],
-            ends[1],
-            HEURISTIC_WEIGHT,
-            keys,
-            out,
-            *rule,
-            *scratch.next(),
-        )
+            c.cells, c.shape, ends[0], ends[1], HEURISTIC_WEIGHT, keys, out,
+            *rule[:-1], per_cell, *scratch.next(),
+        )  # fmt: skip
         if length < 0:
             return None
         chain = np.vstack([start[None], space.cell_poses(out[:length]), goal[None]])
@@ -62,8 +59,9 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
             return chain[picked], out[np.array(picked[1:-1], np.int64) - 1]
         if failed == 0 or failed == length:
             return None  # the step out of the start's or into the goal's cell fails
-        a, b = out[failed - 1], out[failed]  # chain index k is lattice position k - 1
-        blocked.append(int(min(a, b) * n + max(a, b)))
+        if attempt:
+            a, b = out[failed - 1], out[failed]  # chain index k is lattice position k - 1
+            blocked.append(int(min(a, b) * n + max(a, b)))
     return None
 
 
