@@ -2,7 +2,6 @@
 
 import math
 import os
-import time
 from pathlib import Path
 
 import pytest
@@ -208,12 +207,22 @@ def alias_bomb(depth):
     return value
 
 
-def test_alias_bombs_are_refused_before_anything_expands(tmp_path):
+def test_alias_bombs_are_refused_before_anything_expands(tmp_path, monkeypatch):
+    from sgpgrid.app.yaml_loader import ConfigLoader
+
     text = GRID.replace("x: [-3, 3]", f"x: {alias_bomb(6)}")  # 4.8 million numbers
-    start = time.perf_counter()
+    constructed = []
+    original = ConfigLoader.construct_object
+
+    def counting(self, node, deep=False):
+        constructed.append(node)
+        return original(self, node, deep=deep)
+
+    monkeypatch.setattr(ConfigLoader, "construct_object", counting)
     message = r"line 2, column \d+: YAML aliases \(here \*a\d\) expand to more than 10,000 values"
     message = refused(tmp_path, text, message)
-    assert time.perf_counter() - start < 5 and len(message) < 300
+    # refused while composing: not one value of the expansion was built
+    assert constructed == [] and len(message) < 300
 
 
 def test_an_alias_bomb_exits_2_and_writes_nothing(tmp_path, capsys):
