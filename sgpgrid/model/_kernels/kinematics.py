@@ -86,6 +86,19 @@ def anchor_offsets(rm, base, out):
 
 
 @serial
+def _twist_row(x, y, z, rm, offsets, i):
+    """Row ``i`` of K at ``(x, y, z)``: ``u_i`` and ``u_i x R m_i``, and the row's norm."""
+    ux = x + offsets[i, 0]
+    uy = y + offsets[i, 1]
+    uz = z + offsets[i, 2]
+    mx = uy * rm[i, 2] - uz * rm[i, 1]
+    my = uz * rm[i, 0] - ux * rm[i, 2]
+    mz = ux * rm[i, 1] - uy * rm[i, 0]
+    norm = math.sqrt(ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz)
+    return ux, uy, uz, mx, my, mz, norm
+
+
+@serial
 def twist_rows(x, y, z, rm, offsets, out):
     """Fill ``out`` with K at position ``(x, y, z)``: rows ``[u_i, u_i x R m_i]`` (model.md 3).
 
@@ -94,15 +107,10 @@ def twist_rows(x, y, z, rm, offsets, out):
     """
     bound = 1.0
     for i in range(6):
-        ux = x + offsets[i, 0]
-        uy = y + offsets[i, 1]
-        uz = z + offsets[i, 2]
-        mx = uy * rm[i, 2] - uz * rm[i, 1]
-        my = uz * rm[i, 0] - ux * rm[i, 2]
-        mz = ux * rm[i, 1] - uy * rm[i, 0]
+        ux, uy, uz, mx, my, mz, norm = _twist_row(x, y, z, rm, offsets, i)
         out[i, 0], out[i, 1], out[i, 2] = ux, uy, uz
         out[i, 3], out[i, 4], out[i, 5] = mx, my, mz
-        bound *= math.sqrt(ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz)
+        bound *= norm
     return bound
 
 
@@ -112,13 +120,7 @@ def twist_bound(x, y, z, rm, offsets):
     arithmetic, so the same bits), without filling K: for the 3-3 closed form."""
     bound = 1.0
     for i in range(6):
-        ux = x + offsets[i, 0]
-        uy = y + offsets[i, 1]
-        uz = z + offsets[i, 2]
-        mx = uy * rm[i, 2] - uz * rm[i, 1]
-        my = uz * rm[i, 0] - ux * rm[i, 2]
-        mz = ux * rm[i, 1] - uy * rm[i, 0]
-        bound *= math.sqrt(ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz)
+        bound *= _twist_row(x, y, z, rm, offsets, i)[6]
     return bound
 
 

@@ -25,9 +25,9 @@ import numpy as np
 
 from sgpgrid._jit import serial
 from sgpgrid.model._kernels.kinematics import (
-    SINGULAR_RTOL,
     anchor_offsets,
     det6,
+    legs_inside,
     rotated_anchors,
     rotation,
     state_from_det,
@@ -151,14 +151,14 @@ def _positions(
                     continue
                 z = zs[iz]
                 iz += 1
-                if not _legs_inside(x, y, z, c, leg_min, leg_max):
+                if not legs_inside(x, y, z, c, leg_min, leg_max):
                     continue
                 evaluated += 1
                 if octa_scale != 0.0:
                     det = octa_scale * det_k_octahedral_into(
                         x, y, z, rm, base, tri_vertex, tri_legs, m4, vertices
                     )
-                    state = _state_of(det, x, y, z, rm, c)
+                    state = state_from_det(det, twist_bound(x, y, z, rm, c))
                 else:
                     bound = twist_rows(x, y, z, rm, c, k)  # fills K: before det6 reads it
                     state = state_from_det(det6(k), bound)
@@ -168,50 +168,6 @@ def _positions(
                 elif state == -1:
                     counts[1] += 1
     return evaluated
-
-
-_CERTAIN = 1e-12  # relative: far above the rounding of the squared forms below
-
-
-@serial
-def _legs_inside(x, y, z, offsets, leg_min, leg_max):
-    """:func:`legs_inside`, bit for bit, with a square root only near a limit: ``rho^2``
-    clear of both squared limits by the relative margin decides without one."""
-    low2, high2 = leg_min * leg_min, leg_max * leg_max
-    for i in range(6):
-        ux = x + offsets[i, 0]
-        uy = y + offsets[i, 1]
-        uz = z + offsets[i, 2]
-        r2 = ux * ux + uy * uy + uz * uz
-        if low2 * (1.0 + _CERTAIN) < r2 < high2 * (1.0 - _CERTAIN):
-            continue
-        if r2 < low2 * (1.0 - _CERTAIN) or r2 > high2 * (1.0 + _CERTAIN):
-            return False
-        rho = math.sqrt(r2)
-        if not (leg_min < rho < leg_max):
-            return False
-    return True
-
-
-@serial
-def _state_of(det, x, y, z, rm, offsets):
-    """:func:`state_from_det` with Hadamard's bound, bit for bit, with one square root
-    instead of six unless ``|det|`` is within the margin of the threshold."""
-    product = 1.0
-    for i in range(6):
-        ux = x + offsets[i, 0]
-        uy = y + offsets[i, 1]
-        uz = z + offsets[i, 2]
-        mx = uy * rm[i, 2] - uz * rm[i, 1]
-        my = uz * rm[i, 0] - ux * rm[i, 2]
-        mz = ux * rm[i, 1] - uy * rm[i, 0]
-        product *= ux * ux + uy * uy + uz * uz + mx * mx + my * my + mz * mz
-    threshold = SINGULAR_RTOL * math.sqrt(product)
-    if abs(det) > threshold * (1.0 + _CERTAIN):
-        return 1 if det > 0.0 else -1
-    if abs(det) < threshold * (1.0 - _CERTAIN):
-        return 0
-    return state_from_det(det, twist_bound(x, y, z, rm, offsets))
 
 
 @serial
