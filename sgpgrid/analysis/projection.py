@@ -15,6 +15,7 @@ from sgpgrid.analysis._kernels.projection import project_block
 from sgpgrid.workspace import Execution, Workspace
 from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.evaluation import chunk_counts
+from sgpgrid.workspace.evaluation import occupied as occupied_chunks_of
 from sgpgrid.workspace.task import ChunkTask
 
 
@@ -88,8 +89,7 @@ def position_masks(
     largest = (
         (workspace.largest_component(1), workspace.largest_component(-1)) if labelled else (0, 0)
     )
-    counts = chunk_counts(workspace)
-    occupied = (counts.figures("positive") + counts.figures("negative")) > 0
+    occupied = occupied_chunks_of(chunk_counts(workspace))
     masks = np.zeros((4, *workspace.grid.shape[:3]), bool)
     task = _ProjectChunk(workspace, largest, occupied)
     execution = Execution(workers, progress, client)

@@ -24,12 +24,8 @@ def chunk_key(array: zarr.Array, index) -> str:
 
 
 def damage_hint(array: zarr.Array) -> str:
-    store = (
-        str(array.store_path)[: -len(array.path)].rstrip("/")
-        if array.path
-        else str(array.store_path)
-    )
-    store = store.removeprefix("file://")
+    """The commands that list and repair damage in ``array``'s store."""
+    store = getattr(array.store, "root", None) or str(array.store)  # a local store's directory
     return (
         f"`sgpgrid verify {store}` lists the damage and `sgpgrid verify --repair {store}` "
         "marks it for recomputation by the next run"

@@ -34,6 +34,7 @@ from sgpgrid.workspace.chunking import flat_chunk
 from sgpgrid.workspace.codecs import label_codec
 from sgpgrid.workspace.edt import transform_axis
 from sgpgrid.workspace.evaluation import chunk_counts
+from sgpgrid.workspace.evaluation import occupied as occupied_chunks_of
 from sgpgrid.workspace.executor import Execution
 from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.stage import run_pending, set_stage
@@ -69,8 +70,7 @@ def clearance(workspace: Workspace, *, workers=None, progress=True, client=None)
 
 def _clearance_passes(workspace: Workspace, execution: Execution) -> None:
     start = time.perf_counter()
-    counts = chunk_counts(workspace)
-    occupied = (counts.figures("positive") + counts.figures("negative")) > 0
+    occupied = occupied_chunks_of(chunk_counts(workspace))
     passes = pass_axes(workspace.chunk_grid)
     workspace.grid_array(ARRAY, np.float32, codec=label_codec())
     for number, axes in enumerate(passes):

@@ -179,7 +179,11 @@ def occupied_chunks(group, chunk_grid) -> np.ndarray | None:
     has no evaluation record, as for :func:`~sgpgrid.workspace.labelling.label_array`)."""
     if f"checkpoint/{STAGE}_data" not in group and f"progress/{STAGE}_data" not in group:
         return None
-    counts = Checkpoint(group, STAGE, chunk_grid, fields=COUNT_FIELDS)
+    return occupied(Checkpoint(group, STAGE, chunk_grid, fields=COUNT_FIELDS))
+
+
+def occupied(counts: Checkpoint) -> np.ndarray:
+    """Per chunk of the evaluation record ``counts``, whether it has a cell of either aspect."""
     return (counts.figures("positive") + counts.figures("negative")) > 0
 
 

@@ -33,6 +33,7 @@ from sgpgrid.workspace.blocks import chunk_key, read_block, read_whole
 from sgpgrid.workspace.checkpoint import Checkpoint, remove_checkpoint
 from sgpgrid.workspace.evaluation import COUNT_FIELDS
 from sgpgrid.workspace.evaluation import STAGE as EVALUATE
+from sgpgrid.workspace.evaluation import occupied as occupied_chunks_of
 from sgpgrid.workspace.executor import Execution
 from sgpgrid.workspace.grid import AXES
 from sgpgrid.workspace.lock import writer_lock
@@ -107,12 +108,13 @@ def verify(workspace: Workspace, *, checksums: bool = True, workers=None, progre
     meta = workspace.meta
     if definition_hash(meta["workspace"]) != meta["hash"]:
         result.damage.append(Damage("attributes", None, "definition hash mismatch", EVALUATE))
-    occupied, done = _evaluation_record(workspace, result)
+    counts = _evaluation_record(workspace, result)
     _check_stage_members(workspace, result)
-    if occupied is not None:
-        _check_presence(workspace, occupied, done, result)
+    if counts is not None:
+        occupied = occupied_chunks_of(counts)
+        _check_presence(workspace, occupied, counts.done, result)
         if checksums:
-            _check_content(workspace, occupied, done, result, Execution(workers, progress))
+            _check_content(workspace, counts, occupied, result, Execution(workers, progress))
     if workspace.stage_complete("label"):
         _check_table(workspace, result)
     if checksums:
@@ -122,15 +124,15 @@ def verify(workspace: Workspace, *, checksums: bool = True, workers=None, progre
 
 
 def _evaluation_record(workspace: Workspace, result: Verification):
-    """The evaluation's occupied-chunk map and done flags, or (None, None) if unusable."""
+    """The evaluation's per-chunk record, or None if there is none or it is unusable."""
     stage = workspace.stages.get(EVALUATE)
     if stage is None and "state" not in workspace.group:
-        return None, None
+        return None
     try:
         counts = Checkpoint(workspace.group, EVALUATE, workspace.chunk_grid, fields=COUNT_FIELDS)
     except StoreDamagedError as exc:
         result.damage.append(Damage("checkpoint/evaluate", None, _short(exc), EVALUATE))
-        return None, None
+        return None
     data_key = f"{counts.key}_data"
     if stage and stage.get("complete"):
         problem = None
@@ -144,9 +146,8 @@ def _evaluation_record(workspace: Workspace, result: Verification):
             problem = "the per-chunk figures disagree with the stage record"
         if problem:
             result.damage.append(Damage(counts.key, None, problem, EVALUATE))
-            return None, None
-    occupied = (counts.figures("positive") + counts.figures("negative")) > 0
-    return occupied, counts.done
+            return None
+    return counts
 
 
 def _check_stage_members(workspace: Workspace, result: Verification) -> None:
@@ -219,9 +220,8 @@ class _ContentTask:
         return problems
 
 
-def _check_content(workspace, occupied, done, result: Verification, execution) -> None:
-    counts = Checkpoint(workspace.group, EVALUATE, workspace.chunk_grid, fields=COUNT_FIELDS)
-    chunks = [tuple(i) for i in np.argwhere(done & occupied).tolist()]
+def _check_content(workspace, counts, occupied, result: Verification, execution) -> None:
+    chunks = [tuple(i) for i in np.argwhere(counts.done & occupied).tolist()]
     task = _ContentTask(workspace, counts)
     for _, problems in execution.map(task, chunks, "verify: chunks"):
         result.damage.extend(problems)

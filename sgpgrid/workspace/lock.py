@@ -47,13 +47,10 @@ _held: dict[str, list] = {}  # location -> [thread id, depth]
 
 def lock_location(store) -> tuple[str, Path | None]:
     """The name a store is locked under, and its lock file (None if not a local store)."""
-    if isinstance(store, LocalStore):
-        root = Path(store.root).resolve()
-        return str(root), root.with_name(root.name + ".lock")
-    if isinstance(store, str | Path):
-        root = Path(store).resolve()
-        return str(root), root.with_name(root.name + ".lock")
-    return f"{type(store).__name__}:{store}", None
+    if not isinstance(store, LocalStore | str | Path):
+        return f"{type(store).__name__}:{store}", None
+    root = Path(store.root if isinstance(store, LocalStore) else store).resolve()
+    return str(root), root.with_name(root.name + ".lock")
 
 
 @contextmanager
