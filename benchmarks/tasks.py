@@ -15,7 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
-from sgpgrid import Grid, Mechanism, evaluate, label_array, label_store, open_workspace, paper
+from sgpgrid import (
+    Grid,
+    Mechanism,
+    evaluate,
+    label,
+    label_array,
+    label_store,
+    open_workspace,
+    paper,
+)
 from sgpgrid.analysis import (
     bounded_volume_of,
     grid_summary,
@@ -41,7 +50,7 @@ def _warm_up() -> float:
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         ws = evaluate(Mechanism.paper(), grid_of("table2", 5), Path(tmp) / "w.zarr", progress=False)
-        label_store(ws.group, progress=False)
+        label(ws, progress=False)
         bounded_volume_of(ws, progress=False)
     # a chunk with several components per aspect takes the relabel pass's union-find path
     label_array(np.random.default_rng(0).choice(np.array([-1, 0, 1], np.int8), (8, 8)), 4)
@@ -148,7 +157,7 @@ def task_table2(n: int) -> dict:
         t0 = time.perf_counter()
         ws = evaluate(mech, grid, Path(tmp) / "w.zarr", progress=False)
         t1 = time.perf_counter()
-        label_store(ws.group, progress=False)
+        label(ws, progress=False)
         t2 = time.perf_counter()
         positive, negative, _ = bounded_volume_of(ws, progress=False)
         t3 = time.perf_counter()

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sgpgrid.analysis._kernels.projection import project_block
 from sgpgrid.workspace import Execution, Workspace
 from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.evaluation import chunk_counts
 from sgpgrid.workspace.evaluation import occupied as occupied_chunks_of
+from sgpgrid.workspace.positions import project_chunk, read_projection
 from sgpgrid.workspace.task import ChunkTask
 
 
@@ -47,21 +47,11 @@ class _ProjectChunk(ChunkTask):
     def __call__(self, index):
         if not self.occupied[index]:
             return None  # no cell of either aspect: nothing to project
-        state = self.array("state")
-        labels_array = self.array("labels") if any(self.largest) else None
-        block = np.ascontiguousarray(read_block(state, index, expected=True))
-        positions = block.shape[:3]
-        orientations = int(np.prod(block.shape[3:], dtype=np.int64))
+        block = read_block(self.array("state"), index, expected=True)
         labels = (
-            np.ascontiguousarray(read_block(labels_array, index, expected=True)).reshape(-1)
-            if labels_array is not None
-            else np.zeros(1, np.int32)
+            read_block(self.array("labels"), index, expected=True) if any(self.largest) else None
         )
-        out = np.zeros((4, int(np.prod(positions))), np.uint8)
-        project_block(
-            block.reshape(-1), labels, orientations, self.largest[0], self.largest[1], out
-        )
-        return out.reshape((4, *positions))
+        return project_chunk(block, labels, self.largest)
 
 
 def position_masks(
@@ -69,8 +59,10 @@ def position_masks(
 ) -> PositionMasks:
     """Project a workspace onto position space (both aspects; largest components if labelled).
 
-    Chunks with the same position range are OR-ed together, so memory is the position grid
-    (nx ny nz bytes, 4 times) plus a few chunks. Chunks the evaluation recorded as holding
+    A labelling run records the projection as it writes the labels; it is read from there.
+    Otherwise (a store labelled by sgpgrid 0.3 or earlier, or not labelled) chunks with the
+    same position range are projected and OR-ed together, so memory is the position grid
+    (nx ny nz bytes, 4 times) plus a few chunks; chunks the evaluation recorded as holding
     no cell of either aspect are not read.
 
     Parameters
@@ -86,6 +78,10 @@ def position_masks(
     """
     workspace.require_complete("evaluate", "run `sgpgrid evaluate` first")
     labelled = workspace.stage_complete("label")
+    if labelled and workspace.stages["label"].get("projection"):
+        masks = read_projection(workspace.group)
+        if masks is not None:
+            return PositionMasks(*masks, cell_volume=workspace.grid.cell_volume)
     largest = (
         (workspace.largest_component(1), workspace.largest_component(-1)) if labelled else (0, 0)
     )

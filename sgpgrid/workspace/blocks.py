@@ -14,7 +14,7 @@ import numpy as np
 import zarr
 
 from sgpgrid.errors import StoreDamagedError
-from sgpgrid.workspace import keyvalue
+from sgpgrid.workspace import chunkio
 
 
 def chunk_key(array: zarr.Array, index) -> str:
@@ -32,7 +32,9 @@ def damage_hint(array: zarr.Array) -> str:
     )
 
 
-def read_block(array: zarr.Array, index, *, expected: bool | None = None) -> np.ndarray:
+def read_block(
+    array: zarr.Array, index, *, expected: bool | None = None, padded: bool = False
+) -> np.ndarray:
     """Chunk ``index`` of ``array``, decoded and checked.
 
     Parameters
@@ -42,6 +44,9 @@ def read_block(array: zarr.Array, index, *, expected: bool | None = None) -> np.
         Chunk index.
     expected : bool, optional
         True if the chunk's record says it holds data (its file must then exist).
+    padded : bool
+        Return the whole chunk shape, with the fill value beyond the array's edge, instead
+        of the chunk's valid region.
 
     Raises
     ------
@@ -50,18 +55,31 @@ def read_block(array: zarr.Array, index, *, expected: bool | None = None) -> np.
         truncated or garbled data).
     """
     index = tuple(int(i) for i in index)
-    if expected and not keyvalue.exists(array.store, chunk_key(array, index)):
-        raise StoreDamagedError(
-            f"array {array.path!r}, chunk {index}: the chunk is missing from the store "
-            f"although its record says it holds data; {damage_hint(array)}"
-        )
     try:
-        return array.blocks[index]
+        block = chunkio.fetch(array, index, chunk_key(array, index), padded=padded)
     except Exception as exc:  # codecs raise ValueError, RuntimeError, ... for bad bytes
         raise StoreDamagedError(
             f"array {array.path!r}, chunk {index}: cannot be decoded ({_reason(exc)}); "
             f"{damage_hint(array)}"
         ) from None
+    if block is not None:
+        return block
+    if expected:
+        raise StoreDamagedError(
+            f"array {array.path!r}, chunk {index}: the chunk is missing from the store "
+            f"although its record says it holds data; {damage_hint(array)}"
+        )
+    shape = tuple(
+        min(c, n - i * c) for i, c, n in zip(index, array.chunks, array.shape, strict=True)
+    )
+    return np.full(array.chunks if padded else shape, array.fill_value, array.dtype)
+
+
+def write_block(array: zarr.Array, index, block: np.ndarray) -> None:
+    """Write chunk ``index`` of ``array``, whole: ``block`` is its valid region, or the chunk
+    shape padded with the fill value beyond the array's edge."""
+    index = tuple(int(i) for i in index)
+    chunkio.store_chunk(array, index, chunk_key(array, index), block)
 
 
 def read_whole(array: zarr.Array) -> np.ndarray:

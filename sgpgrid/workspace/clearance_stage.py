@@ -28,7 +28,7 @@ import zarr
 
 from sgpgrid.workspace import keyvalue
 from sgpgrid.workspace._kernels import edt as _k
-from sgpgrid.workspace.blocks import read_block
+from sgpgrid.workspace.blocks import read_block, write_block
 from sgpgrid.workspace.checkpoint import Checkpoint, remove_checkpoint
 from sgpgrid.workspace.chunking import flat_chunk
 from sgpgrid.workspace.codecs import label_codec
@@ -168,7 +168,7 @@ class AxisPass(ChunkTask):
             if self.occupied[c]:
                 piece = out[(slice(None),) * axis + (slice(offset, offset + width),)]
                 if self.last:
-                    target.blocks[c] = piece
+                    write_block(target, c, piece)
                 else:
                     values = np.empty(block.size, np.float32)
                     k = _k.gather_nonzero(

@@ -8,6 +8,7 @@ import numpy as np
 
 from sgpgrid.model import Mechanism
 from sgpgrid.workspace._kernels.evaluate import evaluate_block
+from sgpgrid.workspace.blocks import write_block
 from sgpgrid.workspace.bounds import box_outside_leg_limits
 from sgpgrid.workspace.checkpoint import Checkpoint
 from sgpgrid.workspace.chunking import chunk_slices
@@ -105,7 +106,7 @@ class EvaluateChunk(ChunkTask):
         )
         positive, negative = int(counts[0]), int(counts[1])
         if positive or negative:  # all-zero chunks are never written (fill value 0)
-            state.blocks[index] = block
+            write_block(state, index, block)
         return np.array([positive, negative, evaluated, int(skipped)], dtype=np.int64)
 
 

@@ -7,7 +7,7 @@ Work data while labelling, under the group holding ``state``::
                                cells of its boundary hyperplanes (face positions + signed
                                local labels), written atomically through the Zarr store's
                                key-value API, so any store (local, memory, remote) works
-    checkpoint/label_local     finished chunks of the local pass
+    checkpoint/label_local_padded   finished chunks of the local pass
     checkpoint/label_relabel   finished chunks of the relabel pass
 
 Faces are stored sparse (only nonzero cells): a workspace grid is mostly outside the leg
@@ -28,16 +28,28 @@ import zarr
 from sgpgrid.errors import StoreError
 from sgpgrid.workspace import keyvalue
 from sgpgrid.workspace._kernels import unionfind as uf
-from sgpgrid.workspace.blocks import read_block
+from sgpgrid.workspace._kernels.faces import walk_faces
+from sgpgrid.workspace.blocks import read_block, write_block
 from sgpgrid.workspace.checkpoint import Checkpoint, checkpoint_key, remove_checkpoint
 from sgpgrid.workspace.chunking import all_chunks, flat_chunk
 from sgpgrid.workspace.chunking import chunk_grid as _chunk_grid
+from sgpgrid.workspace.chunkio import valid_region
 from sgpgrid.workspace.codecs import RECORD_CONFIG, label_codec
 from sgpgrid.workspace.executor import Execution
+from sgpgrid.workspace.positions import (
+    MASKS,
+    POSITION_AXES,
+    ChunkProjections,
+    project_chunk,
+    write_projection,
+)
 from sgpgrid.workspace.stage import run_pending
 
 WORK = "_label_work"
-LOCAL_STAGE = "label_local"
+# Records list face positions on the padded chunk shape (sgpgrid 0.4); a local pass of
+# sgpgrid 0.3 (checkpoint "label_local", positions on the valid region) is not resumed.
+LOCAL_STAGE = "label_local_padded"
+_OLD_LOCAL_STAGE = "label_local"
 RELABEL_STAGE = "label_relabel"
 
 
@@ -115,35 +127,60 @@ def _face_index(side: str, axis: int) -> int:
 def remove_work(group: zarr.Group) -> None:
     """Delete the work records and both passes' checkpoints, if present."""
     Records(group, 0).clear()
-    for stage in (LOCAL_STAGE, RELABEL_STAGE):
+    for stage in (LOCAL_STAGE, _OLD_LOCAL_STAGE, RELABEL_STAGE):
         remove_checkpoint(group, stage)
 
 
-def _label_block(block: np.ndarray, index) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """Local labels of one chunk: (flat state, flat labels, shape, k)."""
+@dataclass
+class _Chunk:
+    """One chunk's state, flattened, with its nonempty rows and (once labelled) local labels."""
+
+    state: np.ndarray
+    shape: np.ndarray
+    rows: np.ndarray
+    labels: np.ndarray | None = None
+    k: int = 0
+
+
+def _flattened(block: np.ndarray) -> _Chunk:
     block = np.ascontiguousarray(block, dtype=np.int8)
+    flat = block.reshape(-1)
     shape = np.asarray(block.shape, np.int64)
-    flat_state = block.reshape(-1)
-    flat_labels = np.zeros(flat_state.size, np.int32)
-    k = uf.label_chunk(flat_state, shape, flat_labels)
+    return _Chunk(flat, shape, uf.nonempty_rows(flat, int(block.shape[-1])))
+
+
+def _label_block(block: np.ndarray, index) -> _Chunk:
+    """Local labels of one chunk (:func:`unionfind.label_chunk`)."""
+    chunk = _flattened(block)
+    chunk.labels = np.zeros(chunk.state.size, np.int32)
+    k = uf.label_chunk(chunk.state, chunk.shape, chunk.rows, chunk.labels)
     if k < 0:
         raise StoreError(f"state chunk {index} holds values other than -1, 0 and +1")
-    return flat_state, flat_labels, shape, int(k)
+    chunk.k = int(k)
+    return chunk
 
 
-def _face(state, labels, axis: int, position: int) -> tuple[np.ndarray, np.ndarray]:
-    """The nonzero cells of one boundary hyperplane: face positions and signed labels.
+def chunk_faces(chunk: _Chunk, wanted) -> list[np.ndarray]:
+    """The nonzero cells of a chunk's wanted faces, in record order: for each axis, lower
+    face positions and signed labels, then the upper face's (empty where not wanted).
 
     Positions are flat C-order indices within the face, so two face-adjacent chunks (whose
     faces have the same shape) list the same cell under the same number, in ascending order.
     """
-    face_state = np.take(state, position, axis=axis).ravel()
-    cells = np.flatnonzero(face_state).astype(np.int32)  # a face has far fewer than 2^31 cells
-    face_labels = np.take(labels, position, axis=axis).ravel()
-    return cells, face_labels[cells] * face_state[cells].astype(np.int32)
-
-
-_NO_FACE = (np.zeros(0, np.int32), np.zeros(0, np.int32))
+    wanted = np.asarray(wanted, bool)
+    offsets = np.zeros(wanted.size, np.int64)
+    none = np.zeros(0, np.int32)
+    walk = (chunk.state, chunk.labels, chunk.shape, chunk.rows, wanted, offsets)
+    counts = walk_faces(*walk, none, none, False)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    total = int(counts.sum())
+    cells, signed = np.empty(total, np.int32), np.empty(total, np.int32)
+    walk_faces(*walk, cells, signed, True)
+    faces = []
+    for face in range(wanted.size):
+        part = slice(int(offsets[face]), int(offsets[face] + counts[face]))
+        faces.extend([cells[part], signed[part]])
+    return faces
 
 
 class LocalTask:
@@ -158,25 +195,26 @@ class LocalTask:
 
     def __call__(self, index: tuple[int, ...]) -> int:
         expected = None if self.occupied is None else bool(self.occupied[index])
-        block = read_block(self.state, index, expected=expected)
-        if not block.any():
+        if expected is False:
+            return 0  # the evaluation wrote no cell here: the chunk is all zero
+        block = read_block(self.state, index, expected=expected, padded=True)
+        chunk = _label_block(block, index)
+        if chunk.k == 0:
             return 0
-        flat_state, flat_labels, shape, k = _label_block(block, index)
         origin = np.asarray(
             [i * c for i, c in zip(index, self.state.chunks, strict=True)], np.int64
         )
-        stats = uf.chunk_stats(flat_state, flat_labels, shape, k, origin, self.grid_strides)
-        block_state = flat_state.reshape(block.shape)
-        block_labels = flat_labels.reshape(block.shape)
-        faces = []
-        for a in range(len(shape)):
-            # The first chunk along an axis has no lower neighbour, the last no upper one.
-            lo = _face(block_state, block_labels, a, 0) if index[a] > 0 else _NO_FACE
-            last = index[a] == self.grid[a] - 1
-            hi = _NO_FACE if last else _face(block_state, block_labels, a, -1)
-            faces.extend([*lo, *hi])
-        self.records.put(flat_chunk(index, self.grid), stats, faces)
-        return k
+        stats = uf.chunk_stats(
+            chunk.state, chunk.labels, chunk.shape, chunk.rows, chunk.k, origin, self.grid_strides
+        )
+        # The first chunk along an axis has no lower neighbour, the last no upper one.
+        wanted = [
+            side == 0 and index[a] > 0 or side == 1 and index[a] < self.grid[a] - 1
+            for a in range(self.state.ndim)
+            for side in (0, 1)
+        ]
+        self.records.put(flat_chunk(index, self.grid), stats, chunk_faces(chunk, wanted))
+        return chunk.k
 
 
 def local_pass(group: zarr.Group, state: zarr.Array, execution: Execution, occupied=None):
@@ -186,6 +224,7 @@ def local_pass(group: zarr.Group, state: zarr.Array, execution: Execution, occup
     error instead of a chunk of zeros."""
     if checkpoint_key(group, LOCAL_STAGE) not in group:
         Records(group, state.ndim).clear()
+        remove_checkpoint(group, _OLD_LOCAL_STAGE)
     checkpoint = Checkpoint(group, LOCAL_STAGE, chunk_grid(state))
     run_pending(checkpoint, LocalTask(group, state, occupied), execution, "label: local")
 
@@ -305,19 +344,31 @@ def label_dtype(components: int) -> np.dtype:
 
 
 class RelabelTask:
-    """Write one chunk of ``labels``: local labels (recomputed) through the final ids."""
+    """Write one chunk of ``labels``: local labels (recomputed) through the final ids; with
+    ``projections``, also record the chunk's position masks (:mod:`.positions`)."""
 
-    def __init__(self, state, labels, resolved: Resolved, grid):
+    def __init__(self, state, labels, resolved: Resolved, grid, projections=None):
         self.state = state
         self.labels = labels
         self.resolved = resolved
         self.grid = grid
+        self.projections = projections
+        self.largest = (_largest_id(resolved.rows, 1), _largest_id(resolved.rows, -1))
 
     def __call__(self, index: tuple[int, ...]) -> None:
         c = flat_chunk(index, self.grid)
         if self.resolved.counts[c] == 0:
             return  # all background (known from the local pass): the fill value says 0
-        block = read_block(self.state, index, expected=True)
+        block = read_block(self.state, index, expected=True, padded=True)
+        chunk = _flattened(block)
+        out = self._final_labels(chunk, block, index, c).reshape(block.shape)
+        write_block(self.labels, index, out)
+        if self.projections is not None:
+            masks = project_chunk(block, out, self.largest, chunk.rows)
+            region = valid_region(self.state, index)[:POSITION_AXES]
+            self.projections.put(c, masks[(slice(None), *region)])
+
+    def _final_labels(self, chunk: _Chunk, block: np.ndarray, index, c: int) -> np.ndarray:
         k = int(self.resolved.counts[c])
         offset = int(self.resolved.offsets[c])
         ids = self.resolved.lookup[offset : offset + k]
@@ -327,17 +378,18 @@ class RelabelTask:
             # One local component per aspect at most: the sign alone gives the label, no
             # union-find needed (the common case away from the workspace boundary).
             ids_by_sign = {int(a): int(i) for a, i in zip(aspects, ids, strict=True)}
-            out = np.empty(block.size, self.labels.dtype)
+            out = np.zeros(block.size, self.labels.dtype)
             uf.relabel_by_sign(
-                np.ascontiguousarray(block).reshape(-1),
+                chunk.state,
+                int(chunk.shape[-1]),
+                chunk.rows,
                 ids_by_sign.get(-1, 0),
                 ids_by_sign.get(1, 0),
                 out,
             )
-            self.labels.blocks[index] = out.reshape(block.shape)
-            return
-        flat_state, flat_labels, shape, found = _label_block(block, index)
-        if found != k:
+            return out
+        chunk = _label_block(block, index)
+        if chunk.k != k:
             raise StoreError(
                 f"state chunk {index} changed while labelling; rerun with overwrite=True"
             )
@@ -345,21 +397,33 @@ class RelabelTask:
         lookup[1:] = ids
         # in place when the ids fit the local labels' int32: one grid-sized buffer less
         out = (
-            flat_labels
+            chunk.labels
             if self.labels.dtype == np.int32
-            else np.empty_like(flat_labels, self.labels.dtype)
+            else np.zeros(chunk.labels.size, self.labels.dtype)
         )
-        uf.relabel(flat_labels, lookup, out)
-        self.labels.blocks[index] = out.reshape(block.shape)
+        uf.relabel(int(chunk.shape[-1]), chunk.rows, chunk.labels, lookup, out)
+        return out
+
+
+def _largest_id(rows: np.ndarray, aspect: int) -> int:
+    """Id of the largest component of ``aspect`` (rows are sorted by id: the first one)."""
+    hits = np.flatnonzero(rows[:, uf.STAT_ASPECT] == aspect)
+    return int(hits[0]) + 1 if hits.size else 0
 
 
 def relabel_pass(
-    group: zarr.Group, state: zarr.Array, resolved: Resolved, execution: Execution
+    group: zarr.Group,
+    state: zarr.Array,
+    resolved: Resolved,
+    execution: Execution,
+    project: bool = False,
 ) -> zarr.Array:
-    """Pass 4: write ``labels`` chunk by chunk (resuming a relabel pass under way)."""
+    """Pass 4: write ``labels`` chunk by chunk (resuming a relabel pass under way); with
+    ``project``, also the position-space projection (:mod:`sgpgrid.workspace.positions`)."""
     dtype = label_dtype(resolved.rows.shape[0])
     key = checkpoint_key(group, RELABEL_STAGE)
     labels = group.get("labels")
+    projections = ChunkProjections(group.store, f"{Records(group, 0).prefix}/projection")
     resuming = (
         key in group
         and isinstance(labels, zarr.Array)
@@ -369,6 +433,7 @@ def relabel_pass(
     )
     if not resuming:
         remove_checkpoint(group, RELABEL_STAGE)
+        projections.clear()
         labels = group.create_array(
             "labels",
             shape=state.shape,
@@ -380,7 +445,33 @@ def relabel_pass(
             config=RECORD_CONFIG,  # only chunks with labels are written: no all-zero scan
             overwrite=True,
         )
-    task = RelabelTask(state, labels, resolved, chunk_grid(state))
-    checkpoint = Checkpoint(group, RELABEL_STAGE, chunk_grid(state))
+    grid = chunk_grid(state)
+    task = RelabelTask(state, labels, resolved, grid, projections if project else None)
+    checkpoint = Checkpoint(group, RELABEL_STAGE, grid)
     run_pending(checkpoint, task, execution, "label: relabel")
+    if project:
+        _write_projection(group, state, resolved, projections, grid)
     return labels
+
+
+def _write_projection(group, state, resolved: Resolved, projections, grid) -> None:
+    """OR the chunks' recorded masks into the stored projection."""
+    masks = np.zeros((len(MASKS), *state.shape[:POSITION_AXES]), bool)
+    for index in all_chunks(grid):
+        c = flat_chunk(index, grid)
+        if resolved.counts[c] == 0:
+            continue
+        region = tuple(
+            slice(i * n, min((i + 1) * n, size))
+            for i, n, size in zip(index, state.chunks, state.shape, strict=True)
+        )[:POSITION_AXES]
+        shape = (len(MASKS), *(r.stop - r.start for r in region))
+        recorded = projections.get(c, shape)
+        if recorded is None:
+            raise StoreError(
+                f"the relabel pass left no projection record for chunk {index}; rerun the "
+                "labelling with overwrite=True"
+            )
+        masks[(slice(None), *region)] |= recorded.astype(bool)
+    names = state.metadata.dimension_names
+    write_projection(group, masks, None if names is None else names[:POSITION_AXES])

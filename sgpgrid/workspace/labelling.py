@@ -34,6 +34,7 @@ from sgpgrid.workspace.codecs import RECORD_CONFIG, label_codec
 from sgpgrid.workspace.evaluation import occupied_chunks
 from sgpgrid.workspace.executor import Execution
 from sgpgrid.workspace.lock import writer_lock
+from sgpgrid.workspace.positions import POSITION_AXES, remove_projection
 from sgpgrid.workspace.stage import set_stage, stages_of
 
 STAGE = "label"
@@ -165,6 +166,7 @@ def label_store(
     progress: bool = True,
     overwrite: bool = False,
     client=None,
+    project: bool = False,
 ) -> ComponentTable:
     """Label the face-connected components of ``group[state_name]`` in place.
 
@@ -189,6 +191,9 @@ def label_store(
     client
         A ``dask.distributed.Client`` to run the chunk passes on (the store must then be
         reachable from its workers).
+    project
+        Also record the projection onto the first three axes (position space) while the
+        labels are written (:mod:`sgpgrid.workspace.positions`); for workspace grids.
 
     Returns
     -------
@@ -202,11 +207,15 @@ def label_store(
         -1, 0 and +1.
     """
     with writer_lock(group.store, client=client):
-        return _label_locked(group, state_name, workers, progress, overwrite, client)
+        return _label_locked(group, state_name, workers, progress, overwrite, client, project)
 
 
-def _label_locked(group, state_name, workers, progress, overwrite, client) -> ComponentTable:
+def _label_locked(
+    group, state_name, workers, progress, overwrite, client, project
+) -> ComponentTable:
     state = _open_state(group, state_name)
+    if project and state.ndim < POSITION_AXES:
+        raise GridError(f"a projection onto position space needs 3 or more axes, not {state.ndim}")
     done = stages_of(group).get(STAGE, {})
     if done.get("complete") and not overwrite and "labels" in group and TABLE in group:
         # Leftovers of a run killed between recording completion and cleaning up.
@@ -216,16 +225,20 @@ def _label_locked(group, state_name, workers, progress, overwrite, client) -> Co
         set_stage(group, STAGE, None)
     if overwrite or done.get("complete"):
         passes.remove_work(group)
+    remove_projection(group)
 
     execution = Execution(workers, progress, client)
     occupied = occupied_chunks(group, passes.chunk_grid(state)) if state_name == "state" else None
     passes.local_pass(group, state, execution, occupied)
     resolved = passes.merge_and_resolve(group, state, execution)
-    passes.relabel_pass(group, state, resolved, execution)
+    passes.relabel_pass(group, state, resolved, execution, project=project)
     table = ComponentTable._from_rows(resolved.rows, tuple(state.shape))
     del resolved
     table._save(group)
-    set_stage(group, STAGE, {"complete": True, "components": len(table)})
+    record = {"complete": True, "components": len(table)}
+    if project:
+        record["projection"] = True  # projection/ belongs to these labels
+    set_stage(group, STAGE, record)
     passes.remove_work(group)
     return table
 
@@ -246,6 +259,8 @@ def label_workspace(workspace, **options) -> ComponentTable:
         The components, sorted by id.
     """
     workspace.require_complete("evaluate", "run `sgpgrid evaluate` first")
+    state = workspace.group.get("state")
+    options.setdefault("project", getattr(state, "ndim", 0) >= POSITION_AXES)
     return label_store(workspace.group, **options)
 
 

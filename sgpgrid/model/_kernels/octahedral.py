@@ -84,3 +84,61 @@ def det_k_octahedral_into(px, py, pz, rm, base, tri_vertex, tri_legs, m4, v):
         )
         m4[j + 1, 3] = -(m4[j + 1, 0] * v[j, 0] + m4[j + 1, 1] * v[j, 1] + m4[j + 1, 2] * v[j, 2])
     return det4(m4)
+
+
+@serial
+def _plane(ax, ay, az, bx, by, bz, vx, vy, vz):
+    """The plane through ``v`` with normal ``a x b``: ``(n, -n . v)``, as ``_cross_into``
+    and the rows of :func:`det_k_octahedral_into` compute it (the same operations)."""
+    nx = ay * bz - az * by
+    ny = az * bx - ax * bz
+    nz = ax * by - ay * bx
+    return nx, ny, nz, -(nx * vx + ny * vy + nz * vz)
+
+
+@serial
+def det_k_octahedral_scalar(px, py, pz, rm, base, tri_vertex, tri_legs):
+    """:func:`det_k_octahedral_into` in registers: the same floating-point operations in
+    the same order (so the same bits), without the 4 x 4 and vertex scratch arrays, whose
+    stores and loads were a third of the evaluation kernel's determinant time."""
+    l0, l1, l2 = tri_vertex[0], tri_vertex[1], tri_vertex[2]
+    v0x, v0y, v0z = px + rm[l0, 0], py + rm[l0, 1], pz + rm[l0, 2]
+    v1x, v1y, v1z = px + rm[l1, 0], py + rm[l1, 1], pz + rm[l1, 2]
+    v2x, v2y, v2z = px + rm[l2, 0], py + rm[l2, 1], pz + rm[l2, 2]
+    a00, a01, a02, a03 = _plane(
+        v1x - v0x, v1y - v0y, v1z - v0z, v2x - v0x, v2y - v0y, v2z - v0z, v0x, v0y, v0z
+    )
+    a10, a11, a12, a13 = _leg_pair_plane(base, tri_legs, 0, v0x, v0y, v0z)
+    a20, a21, a22, a23 = _leg_pair_plane(base, tri_legs, 1, v1x, v1y, v1z)
+    a30, a31, a32, a33 = _leg_pair_plane(base, tri_legs, 2, v2x, v2y, v2z)
+    # det4's 2 x 2 minors, in its order
+    s0 = a00 * a11 - a10 * a01
+    s1 = a00 * a12 - a10 * a02
+    s2 = a00 * a13 - a10 * a03
+    s3 = a01 * a12 - a11 * a02
+    s4 = a01 * a13 - a11 * a03
+    s5 = a02 * a13 - a12 * a03
+    c5 = a22 * a33 - a32 * a23
+    c4 = a21 * a33 - a31 * a23
+    c3 = a21 * a32 - a31 * a22
+    c2 = a20 * a33 - a30 * a23
+    c1 = a20 * a32 - a30 * a22
+    c0 = a20 * a31 - a30 * a21
+    return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
+
+
+@serial
+def _leg_pair_plane(base, tri_legs, j, vx, vy, vz):
+    a = tri_legs[j, 0]
+    b = tri_legs[j, 1]
+    return _plane(
+        base[a, 0] - vx,
+        base[a, 1] - vy,
+        base[a, 2] - vz,
+        base[b, 0] - vx,
+        base[b, 1] - vy,
+        base[b, 2] - vz,
+        vx,
+        vy,
+        vz,
+    )

@@ -25,6 +25,7 @@ import numpy as np
 
 from sgpgrid._jit import serial
 from sgpgrid.model._kernels.kinematics import (
+    SINGULAR_RTOL,
     anchor_offsets,
     det6,
     legs_inside,
@@ -34,7 +35,7 @@ from sgpgrid.model._kernels.kinematics import (
     twist_bound,
     twist_rows,
 )
-from sgpgrid.model._kernels.octahedral import det_k_octahedral_into
+from sgpgrid.model._kernels.octahedral import det_k_octahedral_scalar
 
 # Relative margin on leg_max^2 for pruning: far above rounding, far below a cell width.
 _PRUNE_MARGIN = 1e-9
@@ -73,6 +74,8 @@ def evaluate_block(
     rot = np.empty((3, 3))
     rm = np.empty((6, 3))
     c = np.empty((6, 3))
+    bound_cap = _hadamard_cap(platform, leg_max)
+    y_step = ys[1] - ys[0] if ys.shape[0] > 1 else 0.0
     evaluated = 0
     for ia in range(alphas.shape[0]):
         for ib in range(betas.shape[0]):
@@ -83,8 +86,10 @@ def evaluate_block(
                 evaluated += _positions(
                     xs,
                     ys,
+                    y_step,
                     zs,
                     z_step,
+                    bound_cap,
                     rm,
                     c,
                     base,
@@ -103,8 +108,10 @@ def evaluate_block(
 def _positions(
     xs,
     ys,
+    y_step,
     zs,
     z_step,
+    bound_cap,
     rm,
     c,
     base,
@@ -118,11 +125,9 @@ def _positions(
 ):
     """States of the position nodes at one orientation (anchors ``rm``, offsets ``c``)."""
     k = np.empty((6, 6))
-    m4 = np.empty((4, 4))
     dx2 = np.empty(6)
     window = np.empty(2, np.int64)
     holes = np.empty((6, 2), np.int64)
-    vertices = np.empty((3, 3))
     hole2 = leg_min * leg_min * (1.0 - _PRUNE_MARGIN)
     prune2 = leg_max * leg_max * (1.0 + _PRUNE_MARGIN)
     evaluated = 0
@@ -137,7 +142,8 @@ def _positions(
                 break
         if out_x:
             continue
-        for iy in range(ys.shape[0]):
+        y_first, y_last = _y_range(c, dx2, prune2, ys, y_step)
+        for iy in range(y_first, y_last + 1):
             if not _z_window(ys[iy], c, dx2, prune2, zs, z_step, window):
                 continue
             y = ys[iy]
@@ -155,10 +161,15 @@ def _positions(
                     continue
                 evaluated += 1
                 if octa_scale != 0.0:
-                    det = octa_scale * det_k_octahedral_into(
-                        x, y, z, rm, base, tri_vertex, tri_legs, m4, vertices
+                    det = octa_scale * det_k_octahedral_scalar(
+                        x, y, z, rm, base, tri_vertex, tri_legs
                     )
-                    state = state_from_det(det, twist_bound(x, y, z, rm, c))
+                    if abs(det) > SINGULAR_RTOL * bound_cap:
+                        # beyond the singular band of any bound at this pose: the sign
+                        # alone decides, as state_from_det would with the true bound
+                        state = 1 if det > 0.0 else -1
+                    else:
+                        state = state_from_det(det, twist_bound(x, y, z, rm, c))
                 else:
                     bound = twist_rows(x, y, z, rm, c, k)  # fills K: before det6 reads it
                     state = state_from_det(det6(k), bound)
@@ -168,6 +179,38 @@ def _positions(
                 elif state == -1:
                     counts[1] += 1
     return evaluated
+
+
+@serial
+def _hadamard_cap(platform, leg_max):
+    """An upper bound of Hadamard's bound of K (:func:`twist_bound`) at any pose whose legs
+    are all shorter than ``leg_max``: row i of K is ``(u, u x R m_i)`` with ``|u| < leg_max``,
+    so its norm is below ``leg_max sqrt(1 + |m_i|^2)``. Padded far beyond rounding."""
+    cap = 1.0
+    for i in range(6):
+        m2 = platform[i, 0] ** 2 + platform[i, 1] ** 2 + platform[i, 2] ** 2
+        cap *= leg_max * math.sqrt(1.0 + m2)
+    return cap * (1.0 + 1e-6)
+
+
+@serial
+def _y_range(c, dx2, prune2, ys, y_step):
+    """The y nodes (padded by one) where all six legs can still be short enough at this x:
+    ``(y + c_y)^2 <= prune2 - (x + c_x)^2`` for every leg; an empty range if none."""
+    ny = ys.shape[0]
+    if y_step <= 0.0:
+        return 0, ny - 1
+    y_lo = -np.inf
+    y_hi = np.inf
+    for i in range(6):
+        radius = math.sqrt(max(prune2 - dx2[i], 0.0))
+        y_lo = max(y_lo, -c[i, 1] - radius)
+        y_hi = min(y_hi, -c[i, 1] + radius)
+    if y_lo > y_hi:
+        return 0, -1
+    first = max(0, int(math.floor((y_lo - ys[0]) / y_step)) - 1)
+    last = min(ny - 1, int(math.ceil((y_hi - ys[0]) / y_step)) + 1)
+    return first, last
 
 
 @serial

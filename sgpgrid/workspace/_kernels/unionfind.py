@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sgpgrid._jit import serial
+from sgpgrid._jit import inlined, serial
 
 STAT_ASPECT = 0
 STAT_CELLS = 1
@@ -41,7 +41,7 @@ def c_strides(shape):
     return strides
 
 
-@serial
+@inlined
 def _advance(coord, shape):
     # Odometer step to the next C-order cell.
     a = coord.size - 1
@@ -53,7 +53,20 @@ def _advance(coord, shape):
         a -= 1
 
 
-@serial
+@inlined
+def _seek(coord, lead, row, previous):
+    """Point ``coord`` (the odometer over the leading axes) at ``row``; it was at
+    ``previous`` (-2 for none): a step when the rows are consecutive, else a division."""
+    if row == previous + 1:
+        _advance(coord, lead)
+        return
+    rest = row
+    for a in range(lead.size - 1, -1, -1):
+        coord[a] = rest % lead[a]
+        rest //= lead[a]
+
+
+@inlined
 def find(parent, x):
     """Root of ``x``, halving the path on the way."""
     while parent[x] != x:
@@ -78,7 +91,7 @@ def union(parent, rank, x, y):
         rank[rx] += 1
 
 
-@serial
+@inlined
 def _find_in_place(forest, x):
     """Root of ``x`` in a forest stored as ``forest[i] = parent + 1``, halving the path."""
     while forest[x] - 1 != x:
@@ -89,7 +102,7 @@ def _find_in_place(forest, x):
 
 
 @serial
-def label_chunk(state, shape, out):
+def label_chunk(state, shape, rows, out):
     """Label the face-connected components of one chunk.
 
     Parameters
@@ -98,6 +111,8 @@ def label_chunk(state, shape, out):
         The chunk, flattened in C order; values -1, 0, +1.
     shape : int64[:]
         The chunk's shape.
+    rows : int64[:]
+        :func:`nonempty_rows` of ``state``: every other row is all zero.
     out : int32[:]
         Zero-filled; receives local labels 1..k in order of first appearance (0 where
         ``state`` is 0).
@@ -115,15 +130,17 @@ def label_chunk(state, shape, out):
     each set's root is its first cell. One forward pass then resolves every cell in O(1):
     its parent was resolved before it.
     """
-    n = state.size
     d = shape.size
     strides = c_strides(shape)
-    # Rows along the last axis: the odometer over the leading axes steps once per row, and
-    # the last axis's backward neighbour is simply the previous cell of the row.
+    # Rows along the last axis: the odometer over the leading axes follows the nonempty
+    # rows, and the last axis's backward neighbour is simply the previous cell of the row.
     length = shape[d - 1]
     lead = shape[: d - 1]
     coord = np.zeros(d - 1, np.int64)
-    for row in range(n // length):
+    previous = -2
+    for row in rows:
+        _seek(coord, lead, row, previous)
+        previous = row
         start = row * length
         for j in range(length):
             i = start + j
@@ -151,32 +168,59 @@ def label_chunk(state, shape, out):
                     out[ro] = ri + 1
                 elif ro < ri:
                     out[ri] = ro + 1
-        _advance(coord, lead)
     # Resolve in place: a root (pointing at itself) opens the next label; any other cell
     # copies its parent's label, final already because the parent is an earlier cell.
     k = 0
-    for i in range(n):
-        if state[i] == 0:
-            continue
-        parent = out[i] - 1
-        if parent == i:
-            k += 1
-            out[i] = k
-        else:
-            out[i] = out[parent]
+    for row in rows:
+        for i in range(row * length, (row + 1) * length):
+            if state[i] == 0:
+                continue
+            parent = out[i] - 1
+            if parent == i:
+                k += 1
+                out[i] = k
+            else:
+                out[i] = out[parent]
     return k
 
 
 @serial
-def relabel_by_sign(state, negative_id, positive_id, out):
-    """``out`` = ``positive_id`` where state is +1, ``negative_id`` where -1, else 0."""
-    for i in range(state.size):
-        v = state[i]
-        out[i] = positive_id if v > 0 else (negative_id if v < 0 else 0)
+def nonempty_rows(state, length):
+    """The rows (of ``length`` cells, in order) that may hold a nonzero cell; all others
+    are certainly all zero.
+
+    The chunk is scanned eight cells at a time; a nonzero word flags every row it touches,
+    so a few empty rows may be listed (the kernels check each cell anyway) and no nonempty
+    one is missed. Most rows of a workspace chunk are empty, and every pass skips them.
+    """
+    count = state.size // length
+    flags = np.zeros(count, np.uint8)
+    words = state.size // 8
+    packed = state[: words * 8].view(np.uint64)
+    for w in range(words):
+        if packed[w] != 0:
+            last = min((w * 8 + 7) // length, count - 1)
+            for r in range((w * 8) // length, last + 1):
+                flags[r] = 1
+    for i in range(words * 8, state.size):
+        if state[i] != 0:
+            flags[i // length] = 1
+    return np.flatnonzero(flags).astype(np.int64)
 
 
 @serial
-def chunk_stats(state, labels, shape, k, origin, grid_strides):
+def relabel_by_sign(state, length, rows, negative_id, positive_id, out):
+    """``out`` = ``positive_id`` where state is +1, ``negative_id`` where -1; ``out`` is
+    zero-filled by the caller and only the :func:`nonempty_rows` are touched."""
+    for row in rows:
+        start = row * length
+        for i in range(start, start + length):
+            v = state[i]
+            out[i] = positive_id if v > 0 else (negative_id if v < 0 else 0)
+
+
+@serial
+def chunk_stats(state, labels, shape, rows, k, origin, grid_strides):
     """Statistics rows of the ``k`` local components of one chunk.
 
     Parameters
@@ -187,6 +231,8 @@ def chunk_stats(state, labels, shape, k, origin, grid_strides):
         Its local labels from :func:`label_chunk`.
     shape : int64[:]
         The chunk's shape.
+    rows : int64[:]
+        :func:`nonempty_rows` of ``state``.
     k : int
         Number of local components.
     origin : int64[:]
@@ -205,7 +251,10 @@ def chunk_stats(state, labels, shape, k, origin, grid_strides):
     lead = shape[: d - 1]
     coord = np.zeros(d, np.int64)  # coord[d - 1] is set per cell; the odometer runs on lead
     lead_coord = coord[: d - 1]
-    for row in range(state.size // length):
+    previous = -2
+    for row in rows:
+        _seek(lead_coord, lead, row, previous)
+        previous = row
         start = row * length
         for j in range(length):
             lab = labels[start + j]
@@ -230,7 +279,6 @@ def chunk_stats(state, labels, shape, k, origin, grid_strides):
                     if g > stats[r, STAT_LO + d + a]:
                         stats[r, STAT_LO + d + a] = g
             stats[r, STAT_CELLS] += 1
-        _advance(lead_coord, lead)
     return stats
 
 
@@ -299,7 +347,10 @@ def reduce_stats(roots, stats):
 
 
 @serial
-def relabel(local, lookup, out):
-    """``out[i] = lookup[local[i]]``; ``lookup[0]`` must be 0 (background)."""
-    for i in range(local.size):
-        out[i] = lookup[local[i]]
+def relabel(length, rows, local, lookup, out):
+    """``out[i] = lookup[local[i]]`` in the :func:`nonempty_rows`; ``out`` is zero-filled
+    by the caller (``lookup[0]`` is 0, so ``out`` may be ``local`` itself)."""
+    for row in rows:
+        start = row * length
+        for i in range(start, start + length):
+            out[i] = lookup[local[i]]
