@@ -28,17 +28,24 @@ def _with_checksum(*codecs) -> tuple:
 
 
 def state_codec() -> tuple:
-    """Blosc/zstd with bit-shuffle: int8 states of +-1/0 compress very well with it."""
-    return _with_checksum(zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle"))
+    """Blosc/lz4 without shuffle, for the int8 states.
+
+    Measured on Table 2's grid at n = 31 (sgpgrid 0.4): zstd with bit-shuffle made chunks a
+    sixth the size, but its decode (twice per chunk while labelling) and encode cost more
+    than all the labelling kernels together; lz4 on a workspace chunk (mostly zeros) is
+    memory-speed both ways. An n = 81 store is still only about 1 GB.
+    """
+    return _with_checksum(zarr.codecs.BloscCodec(cname="lz4", clevel=5, shuffle="noshuffle"))
 
 
 def label_codec() -> tuple:
-    """Blosc/lz4 with byte shuffle, for component labels (and other wide integer arrays).
+    """Blosc/lz4 without shuffle, for component labels (and other wide integer arrays).
 
-    Labels are mostly zeros and runs of one id, so lz4 compresses them well; zstd with
-    bit-shuffle compressed int32 labels five times slower here for little gain.
+    Labels are mostly zeros and runs of one id, so lz4 compresses them well; byte shuffle
+    made them 10 % smaller and the labelling 18 % slower (Table 2's grid, n = 31), and zstd
+    with bit-shuffle compressed int32 labels five times slower for little gain.
     """
-    return _with_checksum(zarr.codecs.BloscCodec(cname="lz4", clevel=5, shuffle="shuffle"))
+    return _with_checksum(zarr.codecs.BloscCodec(cname="lz4", clevel=5, shuffle="noshuffle"))
 
 
 def record_codec() -> tuple:

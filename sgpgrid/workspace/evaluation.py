@@ -52,23 +52,32 @@ def evaluate_box(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = 
     return states, evaluated, skipped
 
 
-def evaluate_box_counted(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = True):
+def evaluate_box_counted(
+    mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = True, padded_to=None
+):
     """:func:`evaluate_box`, and the numbers of +1 and -1 states (int64 array of 2) that the
-    kernel counted as it wrote them."""
+    kernel counted as it wrote them. With ``padded_to`` (a chunk shape), the states are
+    returned in an array of that shape, zero beyond the box (as a chunk is stored)."""
     slices = slices or tuple(slice(0, n) for n in grid.shape)
     counts = np.zeros(2, np.int64)
     nodes = [grid.nodes(a)[s] for a, s in enumerate(slices)]
     if grid.ndim == 3:
         nodes += [np.array([v]) for v in grid.orientation]
     box_shape = tuple(len(v) for v in nodes[: grid.ndim])
-    out6 = np.zeros(tuple(len(v) for v in nodes), dtype=np.int8)
+    if padded_to is None:
+        whole = out6 = np.zeros(tuple(len(v) for v in nodes), dtype=np.int8)
+    else:
+        whole = np.zeros(tuple(padded_to), dtype=np.int8)
+        out6 = whole.reshape(tuple(padded_to) + (1,) * (6 - grid.ndim))[
+            tuple(slice(0, len(v)) for v in nodes)
+        ]
     if skip:
         lo = np.array([v[0] for v in nodes])
         hi = np.array([v[-1] for v in nodes])
         if box_outside_leg_limits(
             lo, hi, mechanism.base, mechanism.platform, mechanism.leg_min, mechanism.leg_max
         ):
-            return out6.reshape(box_shape), 0, True, counts
+            return _result(whole, out6, box_shape, padded_to), 0, True, counts
     octa = mechanism.octahedral
     tri_vertex, tri_legs, scale = (
         (octa.vertex_leg, octa.vertex_legs, octa.scale) if octa else _NO_OCTAHEDRAL
@@ -86,7 +95,11 @@ def evaluate_box_counted(mechanism: Mechanism, grid: Grid, slices=None, *, skip:
         out6,
         counts,
     )
-    return out6.reshape(box_shape), int(evaluated), False, counts
+    return _result(whole, out6, box_shape, padded_to), int(evaluated), False, counts
+
+
+def _result(whole, out6, box_shape, padded_to):
+    return out6.reshape(box_shape) if padded_to is None else whole
 
 
 class EvaluateChunk(ChunkTask):
@@ -102,7 +115,7 @@ class EvaluateChunk(ChunkTask):
         state = self.array("state", "r+")
         slices = chunk_slices(index, state.chunks, self.grid.shape)
         block, evaluated, skipped, counts = evaluate_box_counted(
-            self.mechanism, self.grid, slices, skip=self.skip
+            self.mechanism, self.grid, slices, skip=self.skip, padded_to=state.chunks
         )
         positive, negative = int(counts[0]), int(counts[1])
         if positive or negative:  # all-zero chunks are never written (fill value 0)

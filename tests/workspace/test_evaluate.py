@@ -94,7 +94,7 @@ def test_store_round_trip_and_attributes(paper, tmp_path):
     meta = dict(again.group.attrs)["sgpgrid"]
     assert meta["version"] and len(meta["hash"]) == 64
     codecs = str(again.state.metadata.codecs)
-    assert "zstd" in codecs and "bitshuffle" in codecs
+    assert "lz4" in codecs and "crc32c" in codecs.lower()
     assert ws.stages["evaluate"]["positive"] == int(np.count_nonzero(again.state[...] == 1))
 
 

@@ -28,7 +28,6 @@ from sgpgrid.model._kernels.kinematics import (
     SINGULAR_RTOL,
     anchor_offsets,
     det6,
-    legs_inside,
     rotated_anchors,
     rotation,
     state_from_det,
@@ -83,7 +82,7 @@ def evaluate_block(
                 rotation(alphas[ia], betas[ib], gammas[ig], rot)
                 rotated_anchors(rot, platform, rm)
                 anchor_offsets(rm, base, c)
-                evaluated += _positions(
+                found = _positions(
                     xs,
                     ys,
                     y_step,
@@ -99,8 +98,10 @@ def evaluate_block(
                     tri_legs,
                     octa_scale,
                     out[:, :, :, ia, ib, ig],
-                    counts,
                 )
+                evaluated += found[0]
+                counts[0] += found[1]
+                counts[1] += found[2]
     return evaluated
 
 
@@ -121,16 +122,16 @@ def _positions(
     tri_legs,
     octa_scale,
     out,
-    counts,
 ):
-    """States of the position nodes at one orientation (anchors ``rm``, offsets ``c``)."""
+    """States of the position nodes at one orientation (anchors ``rm``, offsets ``c``):
+    returns the nodes evaluated and the +1 and -1 states written."""
     k = np.empty((6, 6))
     dx2 = np.empty(6)
-    window = np.empty(2, np.int64)
+    dxy2 = np.empty(6)  # (x + c_x)^2 + (y + c_y)^2 per leg, as legs_inside sums them
     holes = np.empty((6, 2), np.int64)
     hole2 = leg_min * leg_min * (1.0 - _PRUNE_MARGIN)
     prune2 = leg_max * leg_max * (1.0 + _PRUNE_MARGIN)
-    evaluated = 0
+    evaluated = positive = negative = 0
     for ix in range(xs.shape[0]):
         x = xs[ix]
         out_x = False
@@ -144,12 +145,13 @@ def _positions(
             continue
         y_first, y_last = _y_range(c, dx2, prune2, ys, y_step)
         for iy in range(y_first, y_last + 1):
-            if not _z_window(ys[iy], c, dx2, prune2, zs, z_step, window):
+            z_first, z_last = _z_window(ys[iy], c, dx2, prune2, zs, z_step, dxy2)
+            if z_first > z_last:
                 continue
             y = ys[iy]
-            n_holes = _z_holes(y, c, dx2, hole2, zs, z_step, holes)
-            iz, h = window[0], 0
-            while iz <= window[1]:
+            n_holes = _z_holes(c, dxy2, hole2, zs, z_step, holes)
+            iz, h = z_first, 0
+            while iz <= z_last:
                 while h < n_holes and holes[h, 1] < iz:
                     h += 1
                 if h < n_holes and holes[h, 0] <= iz:
@@ -157,7 +159,14 @@ def _positions(
                     continue
                 z = zs[iz]
                 iz += 1
-                if not legs_inside(x, y, z, c, leg_min, leg_max):
+                inside = True
+                for i in range(6):  # legs_inside, with the row's x and y terms summed once
+                    uz = z + c[i, 2]
+                    rho = math.sqrt(dxy2[i] + uz * uz)
+                    if not (leg_min < rho < leg_max):
+                        inside = False
+                        break
+                if not inside:
                     continue
                 evaluated += 1
                 if octa_scale != 0.0:
@@ -175,10 +184,10 @@ def _positions(
                     state = state_from_det(det6(k), bound)
                 out[ix, iy, iz - 1] = state
                 if state == 1:
-                    counts[0] += 1
+                    positive += 1
                 elif state == -1:
-                    counts[1] += 1
-    return evaluated
+                    negative += 1
+    return evaluated, positive, negative
 
 
 @serial
@@ -214,7 +223,7 @@ def _y_range(c, dx2, prune2, ys, y_step):
 
 
 @serial
-def _z_holes(y, c, dx2, hole2, zs, z_step, holes):
+def _z_holes(c, dxy2, hole2, zs, z_step, holes):
     """Node ranges ``holes[:k]`` (inclusive, sorted by start) where some leg is certainly
     shorter than ``leg_min``; returns ``k``.
 
@@ -226,8 +235,7 @@ def _z_holes(y, c, dx2, hole2, zs, z_step, holes):
         return 0
     k = 0
     for i in range(6):
-        uy = y + c[i, 1]
-        rest = hole2 - dx2[i] - uy * uy
+        rest = hole2 - dxy2[i]
         if rest <= 0.0:
             continue
         r = math.sqrt(rest)
@@ -245,28 +253,28 @@ def _z_holes(y, c, dx2, hole2, zs, z_step, holes):
 
 
 @serial
-def _z_window(y, c, dx2, prune2, zs, z_step, window):
-    """The z nodes (padded by one) where all six legs can still be short enough at ``y``.
+def _z_window(y, c, dx2, prune2, zs, z_step, dxy2):
+    """The z nodes ``(first, last)`` (padded by one) where all six legs can still be short
+    enough at ``y``; ``first > last`` when there is none. Fills ``dxy2`` on the way.
 
     A partial sum of squares only grows: once ``dx2 + (y + c_y)^2`` exceeds ``leg_max^2`` by
-    the margin, the leg is out for every z. Returns False when no z node can be inside.
+    the margin, the leg is out for every z.
     """
     z_lo = -np.inf
     z_hi = np.inf
     for i in range(6):
         uy = y + c[i, 1]
-        dxy2 = dx2[i] + uy * uy
-        if dxy2 > prune2:
-            return False
-        radius = math.sqrt(max(prune2 - dxy2, 0.0))
+        dxy2[i] = dx2[i] + uy * uy
+        if dxy2[i] > prune2:
+            return 0, -1
+        radius = math.sqrt(max(prune2 - dxy2[i], 0.0))
         z_lo = max(z_lo, -c[i, 2] - radius)
         z_hi = min(z_hi, -c[i, 2] + radius)
     if z_lo > z_hi:
-        return False
+        return 0, -1
     nz = zs.shape[0]
-    if z_step > 0.0:
-        window[0] = max(0, int(math.floor((z_lo - zs[0]) / z_step)) - 1)
-        window[1] = min(nz - 1, int(math.ceil((z_hi - zs[0]) / z_step)) + 1)
-    else:
-        window[0], window[1] = 0, nz - 1
-    return True
+    if z_step <= 0.0:
+        return 0, nz - 1
+    first = max(0, int(math.floor((z_lo - zs[0]) / z_step)) - 1)
+    last = min(nz - 1, int(math.ceil((z_hi - zs[0]) / z_step)) + 1)
+    return first, last
