@@ -1,9 +1,8 @@
 """``python -m benchmarks``: regenerate the benchmark tables and docs/benchmarks.md.
 
 Every row is measured in a fresh process (peak RSS is that process's own) and printed beside
-the paper's figure and time with the ratio. Tables: evaluate, label, table1, table2,
-pathgrid, adaptive, plan, clearance, dk, assembly. ``--max-cells`` and ``--max-n`` bound the sizes
-(default: all rows).
+the paper's figure and time with the ratio. Tables: see :data:`TABLES`. ``--max-cells`` and
+``--max-n`` bound the sizes (default: all rows).
 """
 
 from __future__ import annotations
@@ -11,6 +10,7 @@ from __future__ import annotations
 import argparse
 import csv
 import datetime
+import json
 import shutil
 import subprocess
 import sys
@@ -23,8 +23,8 @@ from sgpgrid import paper
 RESULTS = Path(__file__).resolve().parent / "results"
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
 TABLES = (
-    "evaluate", "label", "table1", "table2", "pathgrid", "adaptive", "plan", "clearance", "dk",
-    "assembly", "integrity",
+    "evaluate", "engine", "label", "table1", "table2", "cluster", "estimate", "pathgrid",
+    "adaptive", "plan", "clearance", "dk", "assembly", "integrity",
 )  # fmt: skip
 
 
@@ -237,37 +237,66 @@ def bench_table1(args):
     )
 
 
+# Table 2 beyond the paper's rows (n <= 51): one 2-core machine, bounded memory
+TABLE2_BEYOND = (61, 71, 81)
+
+
 def bench_table2(args):
-    rows = []
-    for n, (nv, nc, pv, pc, pt) in paper.TABLE2.items():
+    rows, points, raw = [], [], []
+    for n in (*paper.TABLE2, *TABLE2_BEYOND):
         if n**6 > args.max_cells or n > args.max_n:
             continue
+        nv, nc, pv, pc, pt = paper.TABLE2.get(n, (None,) * 5)
         r = run_task("table2", {"n": n})
+        raw.append(r)
         pos, neg = r["positive"], r["negative"]
+        passes = r["label_pass_seconds"]
         rows.append(
             [
                 n,
-                f"{pos['position_cells']} / {pc}",
-                f"{pos['volume']:.4f} / {pv:.4f}",
-                f"{100 * (pos['volume'] / pv - 1):+.1f} %",
-                f"{neg['position_cells']} / {nc}",
-                f"{neg['volume']:.4f} / {nv:.4f}",
-                f"{100 * (neg['volume'] / nv - 1):+.1f} %",
+                f"{r['cells']:,}",
+                _versus(pos["position_cells"], pc, "d"),
+                _versus(pos["volume"], pv, ".4f"),
+                "-" if pv is None else f"{100 * (pos['volume'] / pv - 1):+.1f} %",
+                _versus(neg["position_cells"], nc, "d"),
+                _versus(neg["volume"], nv, ".4f"),
+                "-" if nv is None else f"{100 * (neg['volume'] / nv - 1):+.1f} %",
                 f"{pos['volume_largest']:.4f}",
                 f"{neg['volume_largest']:.4f}",
-                f"{_fmt(r['evaluate_seconds'])} + {_fmt(r['label_seconds'])} + "
-                f"{_fmt(r['project_seconds'])}",
+                f"{_fmt(r['evaluate_seconds'])} + {_fmt(r['label_seconds'])} "
+                f"({_fmt(passes['local'])} / {_fmt(passes['merge'])} / "
+                f"{_fmt(passes['relabel'])}) + {_fmt(r['project_seconds'])}",
                 _fmt(r["seconds"]),
                 r["peak_rss_mb"],
+                f"{r['store_bytes'] / 1e6:.0f}",
                 _fmt(pt),
-                f"{pt / r['seconds']:.0f}x",
+                "-" if pt is None else f"{pt / r['seconds']:.0f}x",
             ]
+        )
+        points.append(
+            {
+                "n": n,
+                "positive": pos["volume"],
+                "negative": neg["volume"],
+                "positive_largest": pos["volume_largest"],
+                "negative_largest": neg["volume_largest"],
+                "paper_positive": pv,
+                "paper_negative": nv,
+            }
+        )
+    (RESULTS / "table2.json").write_text(json.dumps(raw, indent=1))
+    if points:
+        from sgpgrid.analysis.figures import aspect_convergence_figure
+
+        aspect_convergence_figure(
+            points, RESULTS / "table2.png", title="Table 2: position workspace volume, +-30 degrees"
         )
     write_table(
         "table2",
         "Table 2: bounded orientation (+-30 degrees), ours / paper",
         [
             "n",
+            "6-D cells",
             "+ cells",
             "+ volume",
             "+ diff",
@@ -276,18 +305,26 @@ def bench_table2(args):
             "- diff",
             "+ largest comp. volume",
             "- largest comp. volume",
-            "evaluate + label + project",
+            "evaluate + label (local / merge / relabel) + project",
             "total",
             "peak RSS MB",
+            "store MB",
             "paper",
             "paper / ours",
         ],
         rows,
         "A position cell counts for an aspect if any orientation cell above it is "
-        "in that aspect (paper section 5.2). The model is not tuned to Table 2: the "
-        "positive aspect agrees to about 1.5 %, the paper's negative aspect is larger "
-        "(docs/model.md section 7).",
+        "in that aspect (paper section 5.2); the relabel pass records that projection, so "
+        "'project' only reads it. The model is not tuned to Table 2: the positive aspect "
+        "agrees to about 1.5 %, the paper's negative aspect is larger (docs/model.md "
+        f"section 7). Rows n = {', '.join(map(str, TABLE2_BEYOND))} are beyond the paper's "
+        "table (its n = 51 row took 36 h on a cluster).",
     )
+
+
+def _versus(ours, theirs, spec: str) -> str:
+    """``ours / theirs`` (or just ``ours`` where the paper has no figure)."""
+    return f"{ours:{spec}}" if theirs is None else f"{ours:{spec}} / {theirs:{spec}}"
 
 
 def bench_pathgrid(args):
@@ -381,6 +418,24 @@ def _script(name: str, *arguments: str) -> None:
     """Run ``benchmarks/bench_NAME.py`` (it writes its own tables under results/)."""
     script = Path(__file__).resolve().parent / f"bench_{name}.py"
     subprocess.run([sys.executable, str(script), *arguments], check=True)
+
+
+def bench_engine(args):
+    from benchmarks import bench_scale
+
+    bench_scale.bench_engine(args, write_table, _fmt, RESULTS)
+
+
+def bench_cluster(args):
+    from benchmarks import bench_scale
+
+    bench_scale.bench_cluster(args, write_table, _fmt, RESULTS)
+
+
+def bench_estimate(args):
+    from benchmarks import bench_scale
+
+    bench_scale.bench_estimate(args, write_table, _fmt, RESULTS)
 
 
 def bench_adaptive(args):

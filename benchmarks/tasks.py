@@ -162,6 +162,7 @@ def task_table2(n: int) -> dict:
         positive, negative, _ = bounded_volume_of(ws, progress=False)
         t3 = time.perf_counter()
         disk = _du(Path(tmp))
+        passes = ws.stages["label"]["seconds_last_run"]
     return {
         "n": n,
         "cells": grid.size,
@@ -170,6 +171,7 @@ def task_table2(n: int) -> dict:
         "evaluate_seconds": round(t1 - t0, 3),
         "label_seconds": round(t2 - t1, 3),
         "project_seconds": round(t3 - t2, 3),
+        "label_pass_seconds": passes,
         "seconds": round(t3 - t0, 3),
         "store_bytes": disk,
         "warm_up_seconds": round(warm, 3),
@@ -260,6 +262,14 @@ def task_summary(store: str) -> dict:
 
 TASKS = {name[5:]: fn for name, fn in globals().items() if name.startswith("task_")}
 
+
+def _scale_tasks() -> dict:
+    from benchmarks import scale_tasks  # it imports this module: loaded on first use
+
+    return {n[5:]: f for n, f in vars(scale_tasks).items() if n.startswith("task_")}
+
+
 if __name__ == "__main__":
     name, args = sys.argv[1], json.loads(sys.argv[2])
-    print(json.dumps(TASKS[name](**args), default=float))
+    task = TASKS.get(name) or _scale_tasks()[name]
+    print(json.dumps(task(**args), default=float))

@@ -302,7 +302,7 @@ def position_slices_figure(
 
 
 def volume_convergence_figure(rows, path, *, title: str) -> Path:
-    """Workspace volume against cells per axis, ours and the paper's (Tables 1, 2).
+    """Workspace volume against cells per axis, ours and the paper's (Table 1).
 
     Parameters
     ----------
@@ -325,34 +325,84 @@ def volume_convergence_figure(rows, path, *, title: str) -> Path:
     ValueError
         If ``rows`` is empty or a row lacks ``n`` or ``volume``.
     """
-    rows = list(rows)
-    if not rows:
-        raise ValueError("rows must hold at least one row")
-    for row in rows:
-        if not isinstance(row, dict) or "n" not in row or "volume" not in row:
-            raise ValueError(f"each row needs the keys 'n' and 'volume', got {row!r}")
-    rows = sorted(rows, key=lambda r: float(r["n"]))
-    n = np.array([float(r["n"]) for r in rows])
+    rows = _convergence_rows(rows, ("volume",))
     fig = Figure(figsize=CONVERGENCE_FIGSIZE, dpi=DPI, layout="constrained")
     ax = fig.add_subplot()
-    ax.plot(n, [float(r["volume"]) for r in rows], "o-", label="sgpgrid")
-    paper = [
-        (float(r["n"]), float(r["paper_volume"])) for r in rows if r.get("paper_volume") is not None
-    ]
-    if paper:
-        ax.plot(*zip(*paper, strict=True), "s--", mfc="none", label="paper")
+    _draw_convergence(ax, rows, [("volume", "sgpgrid", "o-")], "paper_volume")
     references = {}
     for r in rows:
         if r.get("reference") is not None:
             references[float(r["reference"])] = r.get("reference_label", "reference")
     for value, name in references.items():
         ax.axhline(value, color="0.35", ls="--", lw=1, label=f"{name} ({value:.6g} unit³)")
+    ax.legend()
+    ax.set_title(title)
+    return save_png(fig, path)
+
+
+def aspect_convergence_figure(rows, path, *, title: str) -> Path:
+    """Both aspects' volumes against cells per axis, ours and the paper's (Table 2).
+
+    One panel per aspect: every cell of the aspect, its largest component, and the paper's
+    figure where it has one.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each with ``n`` and, per aspect ``a`` in ``positive`` and ``negative``, ``a``
+        (volume, unit³), ``a_largest`` and optionally ``paper_a`` (``None``: absent).
+    path : str or Path
+        The PNG to write; parent directories are created.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        If ``rows`` is empty or a row lacks a key it needs.
+    """
+    aspects = ("positive", "negative")
+    keys = aspects + tuple(f"{a}_largest" for a in aspects)
+    rows = _convergence_rows(rows, keys)
+    width, height = CONVERGENCE_FIGSIZE
+    fig = Figure(figsize=(2 * width, height), dpi=DPI, layout="constrained")
+    for i, aspect in enumerate(aspects):
+        ax = fig.add_subplot(1, 2, i + 1)
+        series = [(aspect, "sgpgrid", "o-"), (f"{aspect}_largest", "sgpgrid, largest comp.", "^:")]
+        _draw_convergence(ax, rows, series, f"paper_{aspect}")
+        ax.legend()
+        ax.set_title(f"{aspect} aspect")
+    fig.suptitle(title)
+    return save_png(fig, path)
+
+
+def _convergence_rows(rows, keys) -> list[dict]:
+    rows = list(rows)
+    if not rows:
+        raise ValueError("rows must hold at least one row")
+    for row in rows:
+        if not isinstance(row, dict) or any(k not in row for k in ("n", *keys)):
+            raise ValueError(
+                f"each row needs the keys 'n' and {', '.join(map(repr, keys))}, got {row!r}"
+            )
+    return sorted(rows, key=lambda r: float(r["n"]))
+
+
+def _draw_convergence(ax, rows, series, paper_key) -> None:
+    n = np.array([float(r["n"]) for r in rows])
+    for key, name, style in series:
+        ax.plot(n, [float(r[key]) for r in rows], style, label=name)
+    paper = [(float(r["n"]), float(r[paper_key])) for r in rows if r.get(paper_key) is not None]
+    if paper:
+        ax.plot(*zip(*paper, strict=True), "s--", mfc="none", label="paper")
     ax.set_xscale("log")
     ax.set_xticks(n, [f"{v:g}" for v in n])
     ax.minorticks_off()
     ax.set_xlabel("cells per axis n")
     ax.set_ylabel("volume (unit³)")
     ax.grid(True, alpha=0.3)
-    ax.legend()
-    ax.set_title(title)
-    return save_png(fig, path)

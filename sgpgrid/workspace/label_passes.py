@@ -22,6 +22,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numcodecs
+import numcodecs.blosc
 import numpy as np
 import zarr
 
@@ -61,31 +63,35 @@ def chunk_grid(state: zarr.Array) -> tuple[int, ...]:
 class Records:
     """Per-chunk records of the local pass, kept in the group's store (any Zarr store).
 
-    A record is one value: an int64 header ``[k, columns, n_1 .. n_4d]`` (the lengths of the
-    face arrays; for each axis: lo cells, lo signed, hi cells, hi signed), the int64
-    statistics rows, then the int32 face arrays. Readers fetch byte ranges: the merge needs
-    one face of a neighbour, not its whole record (near the workspace a third of a face is
-    nonzero, and whole records would hold gigabytes in flight on a 51^6 grid).
+    A record is one value: an int64 header ``[k, columns, s, n_1 .. n_4d, b_1 .. b_4d]``,
+    then the statistics rows (``k`` x ``columns`` int64, compressed to ``s`` bytes), then the
+    face arrays (for each axis: lo cells, lo signed, hi cells, hi signed; ``n_j`` int32 values
+    compressed to ``b_j`` bytes). Cells are ascending face positions, stored as differences,
+    so they compress to a few bits each: uncompressed, the records of Table 2's n = 81 grid
+    took 34 GB. Readers fetch byte ranges: the merge needs one face of a neighbour, not its
+    whole record.
     """
 
     def __init__(self, group: zarr.Group, ndim: int):
         self.store = group.store
         self.ndim = ndim
         self.prefix = f"{group.path}/{WORK}" if group.path else WORK
-        self.header_bytes = 8 * (2 + 4 * ndim)
+        self.header_bytes = 8 * (3 + 8 * ndim)
 
     def _key(self, flat: int) -> str:
         return f"{self.prefix}/{flat}"
 
     def put(self, flat: int, stats: np.ndarray, faces: list[np.ndarray]) -> None:
-        header = np.array([*stats.shape, *(f.size for f in faces)], np.int64)
-        data = b"".join(
-            [
-                header.tobytes(),
-                np.ascontiguousarray(stats, np.int64).tobytes(),
-                *(np.ascontiguousarray(f, np.int32).tobytes() for f in faces),
-            ]
+        packed_stats = _pack(np.ascontiguousarray(stats, np.int64))
+        packed = [
+            _pack(np.diff(f, prepend=np.int32(0)).astype(np.int32) if j % 2 == 0 else f)
+            for j, f in enumerate(np.ascontiguousarray(f, np.int32) for f in faces)
+        ]
+        header = np.array(
+            [*stats.shape, len(packed_stats), *(f.size for f in faces), *map(len, packed)],
+            np.int64,
         )
+        data = b"".join([header.tobytes(), packed_stats, *packed])
         keyvalue.set_bytes(self.store, self._key(flat), data)
 
     def _ranges(self, requests: list[tuple[int, int, int]]) -> list[bytes | None]:
@@ -97,19 +103,25 @@ class Records:
         return [None if r is None else np.frombuffer(r, np.int64) for r in raw]
 
     def stats(self, flat: int, header: np.ndarray) -> np.ndarray:
-        k, columns = int(header[0]), int(header[1])
+        k, columns, size = (int(v) for v in header[:3])
         start = self.header_bytes
-        (raw,) = self._ranges([(flat, start, start + 8 * k * columns)])
-        return np.frombuffer(raw, np.int64).reshape(k, columns)
+        (raw,) = self._ranges([(flat, start, start + size)])
+        return _unpack(raw, np.int64, k * columns).reshape(k, columns)
 
     def faces(self, wanted: list[tuple[int, np.ndarray, int]]) -> list[np.ndarray]:
         """``(flat, header, j)`` -> face array j of that record, fetched in one round trip."""
-        requests = []
+        requests, counts = [], []
+        faces = 4 * self.ndim
         for flat, header, j in wanted:
-            lengths = header[2:]
-            start = self.header_bytes + 8 * int(header[0] * header[1]) + 4 * int(lengths[:j].sum())
-            requests.append((flat, start, start + 4 * int(lengths[j])))
-        return [np.frombuffer(r, np.int32) for r in self._ranges(requests)]
+            sizes = header[3 + faces :]
+            start = self.header_bytes + int(header[2]) + int(sizes[:j].sum())
+            requests.append((flat, start, start + int(sizes[j])))
+            counts.append((int(header[3 + j]), j))
+        out = []
+        for raw, (count, j) in zip(self._ranges(requests), counts, strict=True):
+            values = _unpack(raw, np.int32, count)
+            out.append(np.cumsum(values, dtype=np.int64).astype(np.int32) if j % 2 == 0 else values)
+        return out
 
     def clear(self) -> None:
         keyvalue.delete_prefix(self.store, self.prefix)
@@ -117,6 +129,23 @@ class Records:
     def keys(self) -> list[str]:
         """Keys of the records present (empty once labelling has cleaned up)."""
         return keyvalue.list_prefix(self.store, self.prefix)
+
+
+_PACKER = numcodecs.Blosc(cname="lz4", clevel=5, shuffle=numcodecs.Blosc.SHUFFLE)
+
+
+def _pack(values: np.ndarray) -> bytes:
+    return bytes(_PACKER.encode(values)) if values.size else b""
+
+
+def _unpack(raw: bytes | None, dtype, count: int) -> np.ndarray:
+    if count == 0:
+        return np.zeros(0, dtype)
+    if raw is None:
+        raise StoreError("a labelling work record is missing; rerun with overwrite=True")
+    out = np.empty(count, dtype)
+    numcodecs.blosc.decompress(raw, out)
+    return out
 
 
 def _face_index(side: str, axis: int) -> int:

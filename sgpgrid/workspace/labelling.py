@@ -21,6 +21,7 @@ passes are resumable; see :mod:`sgpgrid.workspace.label_passes` for the work lay
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -229,13 +230,22 @@ def _label_locked(
 
     execution = Execution(workers, progress, client)
     occupied = occupied_chunks(group, passes.chunk_grid(state)) if state_name == "state" else None
+    clock = [time.perf_counter()]
+
+    def lap() -> float:  # seconds since the last lap (this run's share of each pass)
+        clock.append(time.perf_counter())
+        return round(clock[-1] - clock[-2], 3)
+
     passes.local_pass(group, state, execution, occupied)
+    seconds = {"local": lap()}
     resolved = passes.merge_and_resolve(group, state, execution)
+    seconds["merge"] = lap()
     passes.relabel_pass(group, state, resolved, execution, project=project)
+    seconds["relabel"] = lap()
     table = ComponentTable._from_rows(resolved.rows, tuple(state.shape))
     del resolved
     table._save(group)
-    record = {"complete": True, "components": len(table)}
+    record = {"complete": True, "components": len(table), "seconds_last_run": seconds}
     if project:
         record["projection"] = True  # projection/ belongs to these labels
     set_stage(group, STAGE, record)

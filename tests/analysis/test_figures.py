@@ -109,6 +109,20 @@ def test_volume_convergence_figure(tmp_path):
     _check_png(path, F.CONVERGENCE_FIGSIZE)
 
 
+def test_aspect_convergence_figure(tmp_path):
+    row = {"positive": 5.4, "negative": 1.9, "positive_largest": 5.3, "negative_largest": 0.5}
+    rows = [
+        {"n": 81, **row},  # beyond the paper: no paper figure
+        {"n": 11, **row, "paper_positive": 5.544, "paper_negative": 1.944},
+        {"n": 51, **row, "paper_positive": 5.513, "paper_negative": None},
+    ]
+    path = F.aspect_convergence_figure(rows, tmp_path / "t2" / "t2.png", title="Table 2")
+    width, height = F.CONVERGENCE_FIGSIZE
+    _check_png(path, (2 * width, height))
+    with pytest.raises(ValueError, match="'negative_largest'"):
+        F.aspect_convergence_figure([{"n": 11, "positive": 1, "negative": 1}], path, title="")
+
+
 @pytest.mark.parametrize("which", ["workspace", "slices"])
 def test_mask_errors(tmp_path, which):
     draw = F.position_workspace_figure if which == "workspace" else F.position_slices_figure

@@ -227,10 +227,10 @@ def test_resume_after_interruption(monkeypatch, stage):
     assert local_calls[0] == (18 - 7 if stage == "local" else 0)
     assert relabel_calls[0] == (18 if stage == "local" else 18 - 7)
     _same_result(group, expected)
-    assert group.attrs["stages"]["label"] == {
-        "complete": True,
-        "components": len(ComponentTable.load(expected)),
-    }
+    record = group.attrs["stages"]["label"]
+    assert record["complete"] is True
+    assert record["components"] == len(ComponentTable.load(expected))
+    assert set(record["seconds_last_run"]) == {"local", "merge", "relabel"}
     assert group.attrs["stages"]["evaluate"] == {"complete": True}
     assert passes.Records(group, 0).keys() == []
     assert f"checkpoint/{passes.LOCAL_STAGE}" not in group
@@ -241,7 +241,8 @@ def test_complete_store_is_noop_unless_overwrite(monkeypatch):
     state = np.array([[1, 1, 0, -1], [0, 1, 0, -1], [-1, 0, 1, 1]], np.int8)
     group = _store(state, (2, 3))
     table = label_store(group, progress=False)
-    assert group.attrs["stages"]["label"] == {"complete": True, "components": 4}
+    record = group.attrs["stages"]["label"]
+    assert (record["complete"], record["components"]) == (True, 4)
     calls = _interrupt_after(monkeypatch, "label_chunk", 0)
     again = label_store(group, progress=False)  # would raise if it relabelled
     np.testing.assert_array_equal(again.cells, table.cells)

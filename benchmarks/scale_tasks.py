@@ -1,0 +1,137 @@
+"""Benchmark tasks of the scale tables (issue 11), each run in a fresh process.
+
+``task_cluster``: Table 2 end to end on local threads, then on a 2-worker ``LocalCluster``
+(worker processes), same grid, same results. ``task_chunk_sample``: the per-chunk seconds of
+every chunk pass, measured on a random sample of the chunks of a grid too large to run here
+(n = 101), for the written estimate of a cluster run.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.tasks import _warm_up, grid_of
+from sgpgrid import Mechanism, evaluate, label
+from sgpgrid.analysis import bounded_volume_of
+from sgpgrid.workspace import label_passes as passes
+from sgpgrid.workspace.blocks import read_block, write_block
+from sgpgrid.workspace.bounds import box_outside_leg_limits
+from sgpgrid.workspace.chunking import all_chunks, chunk_grid, chunk_slices
+from sgpgrid.workspace.evaluation import EvaluateChunk
+from sgpgrid.workspace.positions import project_chunk
+from sgpgrid.workspace.store import Workspace
+
+
+def _table2(path: Path, n: int, client=None) -> tuple[float, dict]:
+    mech = Mechanism.paper()
+    start = time.perf_counter()
+    ws = evaluate(mech, grid_of("table2", n), path, progress=False, client=client)
+    label(ws, progress=False, client=client)
+    positive, negative, _ = bounded_volume_of(ws, progress=False, client=client)
+    seconds = time.perf_counter() - start
+    return seconds, {"positive": positive.__dict__, "negative": negative.__dict__}
+
+
+def task_cluster(n: int) -> dict:
+    """Threads against a 2-worker LocalCluster (one thread each), Table 2 at ``n``."""
+    import distributed
+
+    _warm_up()
+    with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
+        threads, local = _table2(Path(tmp) / "threads.zarr", n)
+        start = time.perf_counter()
+        cluster = distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        with distributed.Client(cluster) as client:
+            started = time.perf_counter() - start
+            warm, _ = _table2(Path(tmp) / "warm.zarr", 5, client)  # workers load the kernels
+            on_dask, remote = _table2(Path(tmp) / "dask.zarr", n, client)
+        cluster.close()
+    assert local == remote, "the cluster run differs from the local one"
+    return {
+        "n": n,
+        "threads_seconds": round(threads, 3),
+        "cluster_seconds": round(on_dask, 3),
+        "cluster_start_seconds": round(started, 3),
+        "cluster_warm_up_seconds": round(warm, 3),
+        "chunks": int(np.prod(chunk_grid(grid_of("table2", n).shape, _chunks(n)))),
+    }
+
+
+def _chunks(n: int) -> tuple[int, ...]:
+    from sgpgrid.workspace.chunking import default_chunks
+
+    return default_chunks(grid_of("table2", n).shape)
+
+
+def _timed(function, *args):
+    start = time.perf_counter()
+    result = function(*args)
+    return time.perf_counter() - start, result
+
+
+def task_chunk_sample(n: int, samples: int, seed: int = 0) -> dict:
+    """Seconds per chunk of each pass, on ``samples`` random chunks of Table 2's grid at ``n``
+    that interval bounds do not skip (the others cost microseconds): evaluate (kernel,
+    encode, write), the local labelling (read, label, statistics, faces, record) and a
+    relabel pass's work (read, label, relabel, write the int32 labels, project)."""
+    _warm_up()
+    mech, grid = Mechanism.paper(), grid_of("table2", n)
+    chunks = _chunks(n)
+    every = all_chunks(chunk_grid(grid.shape, chunks))
+    start = time.perf_counter()
+    kept = [index for index in every if not _skipped(mech, grid, chunks, index)]
+    bounds_seconds = time.perf_counter() - start
+    rng = np.random.default_rng(seed)
+    picked = [kept[i] for i in rng.choice(len(kept), size=min(samples, len(kept)), replace=False)]
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
+        ws = Workspace.create(Path(tmp) / "w.zarr", mech, grid, chunks)
+        state = ws.grid_array("state", np.int8)
+        labels = ws.grid_array("labels", np.int32)
+        evaluate_chunk = EvaluateChunk(ws)
+        local = passes.LocalTask(ws.group, state)
+        for index in picked:
+            t_eval, figures = _timed(evaluate_chunk, index)
+            t_local, _ = _timed(local, index)
+            t_relabel = _relabel_seconds(state, labels, index) if figures[:2].sum() else 0.0
+            rows.append([t_eval, t_local, t_relabel, int(figures[:2].sum() > 0)])
+    rows = np.array(rows)
+    return {
+        "n": n,
+        "chunk_shape": list(chunks),
+        "chunks": len(every),
+        "chunks_not_skipped": len(kept),
+        "interval_bounds_seconds": round(bounds_seconds, 3),
+        "samples": len(picked),
+        "sampled_with_cells": int(rows[:, 3].sum()),
+        "evaluate_mean_seconds": float(rows[:, 0].mean()),
+        "local_mean_seconds": float(rows[:, 1].mean()),
+        "relabel_mean_seconds": float(rows[:, 2].mean()),
+        "evaluate_p95_seconds": float(np.percentile(rows[:, 0], 95)),
+    }
+
+
+def _skipped(mech, grid, chunks, index) -> bool:
+    slices = chunk_slices(index, chunks, grid.shape)
+    nodes = [grid.nodes(a)[s] for a, s in enumerate(slices)]
+    lo, hi = np.array([v[0] for v in nodes]), np.array([v[-1] for v in nodes])
+    return box_outside_leg_limits(lo, hi, mech.base, mech.platform, mech.leg_min, mech.leg_max)
+
+
+def _relabel_seconds(state, labels, index) -> float:
+    """A relabel task's work on one chunk, with union-find (its dearer branch)."""
+    start = time.perf_counter()
+    block = read_block(state, index, expected=True, padded=True)
+    chunk = passes._label_block(block, index)
+    lookup = np.arange(chunk.k + 1, dtype=np.int64)
+    passes.uf.relabel(int(chunk.shape[-1]), chunk.rows, chunk.labels, lookup, chunk.labels)
+    out = chunk.labels.reshape(block.shape)
+    write_block(labels, index, out)
+    project_chunk(block, out, (1, 2), chunk.rows)
+    return time.perf_counter() - start
