@@ -33,7 +33,12 @@ def damage_hint(array: zarr.Array) -> str:
 
 
 def read_block(
-    array: zarr.Array, index, *, expected: bool | None = None, padded: bool = False
+    array: zarr.Array,
+    index,
+    *,
+    expected: bool | None = None,
+    padded: bool = False,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Chunk ``index`` of ``array``, decoded and checked.
 
@@ -47,6 +52,8 @@ def read_block(
     padded : bool
         Return the whole chunk shape, with the fill value beyond the array's edge, instead
         of the chunk's valid region.
+    out : ndarray, optional
+        A chunk-shaped buffer the chunk may be decoded into (and then returned, or a view).
 
     Raises
     ------
@@ -56,7 +63,7 @@ def read_block(
     """
     index = tuple(int(i) for i in index)
     try:
-        block = chunkio.fetch(array, index, chunk_key(array, index), padded=padded)
+        block = chunkio.fetch(array, index, chunk_key(array, index), padded=padded, out=out)
     except Exception as exc:  # codecs raise ValueError, RuntimeError, ... for bad bytes
         raise StoreDamagedError(
             f"array {array.path!r}, chunk {index}: cannot be decoded ({_reason(exc)}); "

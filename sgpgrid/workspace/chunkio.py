@@ -70,8 +70,9 @@ class ChunkCodec:
             data = bytes(data) + np.uint32(google_crc32c.value(data)).tobytes()
         return bytes(data)
 
-    def decode(self, data: bytes) -> np.ndarray:
-        """The whole chunk (chunk shape) from its stored bytes.
+    def decode(self, data: bytes, out: np.ndarray | None = None) -> np.ndarray:
+        """The whole chunk (chunk shape) from its stored bytes, into ``out`` if given (a
+        C-contiguous array of the chunk's shape and type).
 
         Raises
         ------
@@ -86,7 +87,8 @@ class ChunkCodec:
             view = view[:-4]
             if np.uint32(google_crc32c.value(view)).tobytes() != stored:
                 raise ValueError("Stored and computed checksum do not match")
-        out = np.empty(self.shape, self.dtype)
+        if out is None or out.shape != self.shape or out.dtype != self.dtype:
+            out = np.empty(self.shape, self.dtype)
         # the blosc header (16 bytes): ..., uncompressed size at 4, compressed size at 12
         if len(view) < 16:
             raise ValueError("the chunk is shorter than a blosc header")
@@ -130,12 +132,15 @@ def pad(array: zarr.Array, index, block: np.ndarray) -> np.ndarray:
     return whole
 
 
-def fetch(array: zarr.Array, index, key: str, *, padded: bool = False) -> np.ndarray | None:
+def fetch(
+    array: zarr.Array, index, key: str, *, padded: bool = False, out: np.ndarray | None = None
+) -> np.ndarray | None:
     """Chunk ``index``, or None if the store has no value at ``key``.
 
     The chunk's valid region, or with ``padded`` the whole chunk shape with the fill value
-    beyond the array's edge (so kernels can work on every chunk alike without a copy).
-    Raises ValueError (or the codec's error) if the bytes do not decode."""
+    beyond the array's edge (so kernels can work on every chunk alike without a copy);
+    ``out`` is a buffer it may decode into. Raises ValueError (or the codec's error) if the
+    bytes do not decode."""
     codec = _codec(array)
     if codec is None:
         if not keyvalue.exists(array.store, key):
@@ -145,7 +150,7 @@ def fetch(array: zarr.Array, index, key: str, *, padded: bool = False) -> np.nda
     data = keyvalue.get_bytes(array.store, key)
     if data is None:
         return None
-    whole = codec.decode(data)
+    whole = codec.decode(data, out)
     region = valid_region(array, index)
     if not padded:
         return whole[region]

@@ -8,6 +8,7 @@ import numpy as np
 
 from sgpgrid.model import Mechanism
 from sgpgrid.workspace._kernels.evaluate import evaluate_block
+from sgpgrid.workspace import scratch
 from sgpgrid.workspace.blocks import write_block
 from sgpgrid.workspace.bounds import box_outside_leg_limits
 from sgpgrid.workspace.checkpoint import Checkpoint
@@ -53,22 +54,23 @@ def evaluate_box(mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = 
 
 
 def evaluate_box_counted(
-    mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = True, padded_to=None
+    mechanism: Mechanism, grid: Grid, slices=None, *, skip: bool = True, padded=None
 ):
     """:func:`evaluate_box`, and the numbers of +1 and -1 states (int64 array of 2) that the
-    kernel counted as it wrote them. With ``padded_to`` (a chunk shape), the states are
-    returned in an array of that shape, zero beyond the box (as a chunk is stored)."""
+    kernel counted as it wrote them. With ``padded`` (a zero-filled int8 array of a chunk's
+    shape), the states are written there and it is returned, zero beyond the box (as a
+    chunk is stored)."""
     slices = slices or tuple(slice(0, n) for n in grid.shape)
     counts = np.zeros(2, np.int64)
     nodes = [grid.nodes(a)[s] for a, s in enumerate(slices)]
     if grid.ndim == 3:
         nodes += [np.array([v]) for v in grid.orientation]
     box_shape = tuple(len(v) for v in nodes[: grid.ndim])
-    if padded_to is None:
+    if padded is None:
         whole = out6 = np.zeros(tuple(len(v) for v in nodes), dtype=np.int8)
     else:
-        whole = np.zeros(tuple(padded_to), dtype=np.int8)
-        out6 = whole.reshape(tuple(padded_to) + (1,) * (6 - grid.ndim))[
+        whole = padded
+        out6 = whole.reshape(whole.shape + (1,) * (6 - grid.ndim))[
             tuple(slice(0, len(v)) for v in nodes)
         ]
     if skip:
@@ -77,7 +79,7 @@ def evaluate_box_counted(
         if box_outside_leg_limits(
             lo, hi, mechanism.base, mechanism.platform, mechanism.leg_min, mechanism.leg_max
         ):
-            return _result(whole, out6, box_shape, padded_to), 0, True, counts
+            return _result(whole, out6, box_shape, padded), 0, True, counts
     octa = mechanism.octahedral
     tri_vertex, tri_legs, scale = (
         (octa.vertex_leg, octa.vertex_legs, octa.scale) if octa else _NO_OCTAHEDRAL
@@ -95,11 +97,11 @@ def evaluate_box_counted(
         out6,
         counts,
     )
-    return _result(whole, out6, box_shape, padded_to), int(evaluated), False, counts
+    return _result(whole, out6, box_shape, padded), int(evaluated), False, counts
 
 
-def _result(whole, out6, box_shape, padded_to):
-    return out6.reshape(box_shape) if padded_to is None else whole
+def _result(whole, out6, box_shape, padded):
+    return out6.reshape(box_shape) if padded is None else whole
 
 
 class EvaluateChunk(ChunkTask):
@@ -114,12 +116,18 @@ class EvaluateChunk(ChunkTask):
     def __call__(self, index):
         state = self.array("state", "r+")
         slices = chunk_slices(index, state.chunks, self.grid.shape)
-        block, evaluated, skipped, counts = evaluate_box_counted(
-            self.mechanism, self.grid, slices, skip=self.skip, padded_to=state.chunks
-        )
-        positive, negative = int(counts[0]), int(counts[1])
-        if positive or negative:  # all-zero chunks are never written (fill value 0)
-            write_block(state, index, block)
+        # The kernel writes scattered cells: the buffer is zeroed whole afterwards if it
+        # wrote any (a memset, cheaper than the page faults of a fresh chunk-sized array).
+        written = [False]
+        clear = lambda buffer: buffer.fill(0) if written[0] else None  # noqa: E731
+        with scratch.zeroed("evaluate", state.chunks, np.int8, clear) as buffer:
+            block, evaluated, skipped, counts = evaluate_box_counted(
+                self.mechanism, self.grid, slices, skip=self.skip, padded=buffer
+            )
+            written[0] = evaluated > 0
+            positive, negative = int(counts[0]), int(counts[1])
+            if positive or negative:  # all-zero chunks are never written (fill value 0)
+                write_block(state, index, block)
         return np.array([positive, negative, evaluated, int(skipped)], dtype=np.int64)
 
 

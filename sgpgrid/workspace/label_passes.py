@@ -28,7 +28,7 @@ import numpy as np
 import zarr
 
 from sgpgrid.errors import StoreError
-from sgpgrid.workspace import keyvalue
+from sgpgrid.workspace import keyvalue, scratch
 from sgpgrid.workspace._kernels import unionfind as uf
 from sgpgrid.workspace._kernels.faces import walk_faces
 from sgpgrid.workspace.blocks import read_block, write_block
@@ -178,15 +178,27 @@ def _flattened(block: np.ndarray) -> _Chunk:
     return _Chunk(flat, shape, uf.nonempty_rows(flat, int(block.shape[-1])))
 
 
-def _label_block(block: np.ndarray, index) -> _Chunk:
-    """Local labels of one chunk (:func:`unionfind.label_chunk`)."""
+def _label_block(block: np.ndarray, index, labels: np.ndarray | None = None) -> _Chunk:
+    """Local labels of one chunk (:func:`unionfind.label_chunk`), into ``labels`` if given
+    (zero-filled, one int32 per cell)."""
     chunk = _flattened(block)
-    chunk.labels = np.zeros(chunk.state.size, np.int32)
+    chunk.labels = np.zeros(chunk.state.size, np.int32) if labels is None else labels
     k = uf.label_chunk(chunk.state, chunk.shape, chunk.rows, chunk.labels)
     if k < 0:
         raise StoreError(f"state chunk {index} holds values other than -1, 0 and +1")
     chunk.k = int(k)
     return chunk
+
+
+def _read_state(state: zarr.Array, index, expected) -> np.ndarray:
+    """Chunk ``index`` of ``state``, padded, decoded into this thread's state buffer."""
+    buffer = scratch.reused("label: state", state.chunks, np.int8)
+    return read_block(state, index, expected=expected, padded=True, out=buffer)
+
+
+def _cleared_rows(chunk: _Chunk):
+    """The clean-up of a zeroed scratch buffer that only ``chunk``'s rows were written in."""
+    return lambda buffer: uf.clear_rows(buffer, int(chunk.shape[-1]), chunk.rows)
 
 
 def chunk_faces(chunk: _Chunk, wanted) -> list[np.ndarray]:
@@ -226,10 +238,16 @@ class LocalTask:
         expected = None if self.occupied is None else bool(self.occupied[index])
         if expected is False:
             return 0  # the evaluation wrote no cell here: the chunk is all zero
-        block = read_block(self.state, index, expected=expected, padded=True)
-        chunk = _label_block(block, index)
-        if chunk.k == 0:
-            return 0
+        block = _read_state(self.state, index, expected)
+        chunk = _flattened(block)
+        with scratch.zeroed("label: local", (block.size,), np.int32, _cleared_rows(chunk)) as buf:
+            chunk = _label_block(block, index, buf)
+            if chunk.k == 0:
+                return 0
+            self._record(index, chunk)
+        return chunk.k
+
+    def _record(self, index, chunk: _Chunk) -> None:
         origin = np.asarray(
             [i * c for i, c in zip(index, self.state.chunks, strict=True)], np.int64
         )
@@ -243,7 +261,6 @@ class LocalTask:
             for side in (0, 1)
         ]
         self.records.put(flat_chunk(index, self.grid), stats, chunk_faces(chunk, wanted))
-        return chunk.k
 
 
 def local_pass(group: zarr.Group, state: zarr.Array, execution: Execution, occupied=None):
@@ -388,16 +405,23 @@ class RelabelTask:
         c = flat_chunk(index, self.grid)
         if self.resolved.counts[c] == 0:
             return  # all background (known from the local pass): the fill value says 0
-        block = read_block(self.state, index, expected=True, padded=True)
+        block = _read_state(self.state, index, True)
         chunk = _flattened(block)
-        out = self._final_labels(chunk, block, index, c).reshape(block.shape)
-        write_block(self.labels, index, out)
-        if self.projections is not None:
-            masks = project_chunk(block, out, self.largest, chunk.rows)
-            region = valid_region(self.state, index)[:POSITION_AXES]
-            self.projections.put(c, masks[(slice(None), *region)])
+        cleared = _cleared_rows(chunk)
+        with (
+            scratch.zeroed("label: local", (block.size,), np.int32, cleared) as local,
+            scratch.zeroed("label: out", (block.size,), self.labels.dtype, cleared) as out,
+        ):
+            out = self._final_labels(chunk, block, index, c, local, out).reshape(block.shape)
+            write_block(self.labels, index, out)
+            if self.projections is not None:
+                masks = project_chunk(block, out, self.largest, chunk.rows)
+                region = valid_region(self.state, index)[:POSITION_AXES]
+                self.projections.put(c, masks[(slice(None), *region)])
 
-    def _final_labels(self, chunk: _Chunk, block: np.ndarray, index, c: int) -> np.ndarray:
+    def _final_labels(self, chunk: _Chunk, block, index, c: int, local, out) -> np.ndarray:
+        """The chunk's final labels, in ``out`` (or in ``local`` when both are int32);
+        both are zero-filled buffers of one value per cell."""
         k = int(self.resolved.counts[c])
         offset = int(self.resolved.offsets[c])
         ids = self.resolved.lookup[offset : offset + k]
@@ -407,7 +431,6 @@ class RelabelTask:
             # One local component per aspect at most: the sign alone gives the label, no
             # union-find needed (the common case away from the workspace boundary).
             ids_by_sign = {int(a): int(i) for a, i in zip(aspects, ids, strict=True)}
-            out = np.zeros(block.size, self.labels.dtype)
             uf.relabel_by_sign(
                 chunk.state,
                 int(chunk.shape[-1]),
@@ -417,21 +440,17 @@ class RelabelTask:
                 out,
             )
             return out
-        chunk = _label_block(block, index)
+        chunk = _label_block(block, index, local)
         if chunk.k != k:
             raise StoreError(
                 f"state chunk {index} changed while labelling; rerun with overwrite=True"
             )
         lookup = np.zeros(k + 1, np.int64)
         lookup[1:] = ids
-        # in place when the ids fit the local labels' int32: one grid-sized buffer less
-        out = (
-            chunk.labels
-            if self.labels.dtype == np.int32
-            else np.zeros(chunk.labels.size, self.labels.dtype)
-        )
-        uf.relabel(int(chunk.shape[-1]), chunk.rows, chunk.labels, lookup, out)
-        return out
+        # in place when the ids fit the local labels' int32
+        target = chunk.labels if self.labels.dtype == np.int32 else out
+        uf.relabel(int(chunk.shape[-1]), chunk.rows, chunk.labels, lookup, target)
+        return target
 
 
 def _largest_id(rows: np.ndarray, aspect: int) -> int:

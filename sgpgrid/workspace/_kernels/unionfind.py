@@ -101,6 +101,27 @@ def _find_in_place(forest, x):
     return x
 
 
+@inlined
+def _unite_run(state, out, v, head, stop, stride):
+    """Unite the run ``[head, stop)`` (value ``v``, every cell pointing at ``head``) with
+    each run of value ``v`` in the row ``stride`` cells back that it touches."""
+    last = -1  # the parent pointer of the last neighbour cell united: same run, skip it
+    for i in range(head, stop):
+        other = i - stride
+        if state[other] != v:
+            last = -1
+            continue
+        if out[other] == last:
+            continue
+        last = out[other]
+        ri = _find_in_place(out, head)
+        ro = _find_in_place(out, other)
+        if ri < ro:
+            out[ro] = ri + 1
+        elif ro < ri:
+            out[ri] = ro + 1
+
+
 @serial
 def label_chunk(state, shape, rows, out):
     """Label the face-connected components of one chunk.
@@ -132,8 +153,11 @@ def label_chunk(state, shape, rows, out):
     """
     d = shape.size
     strides = c_strides(shape)
-    # Rows along the last axis: the odometer over the leading axes follows the nonempty
-    # rows, and the last axis's backward neighbour is simply the previous cell of the row.
+    # Rows along the last axis, run by run: a run (consecutive cells of one value) is one
+    # set from the start (every cell points at its first), and it is united once with each
+    # run of a backward neighbour row that it touches, not once per touching cell. The
+    # neighbour rows are read in order, so a chunk costs one cache miss per row and axis
+    # rather than one per cell and axis.
     length = shape[d - 1]
     lead = shape[: d - 1]
     coord = np.zeros(d - 1, np.int64)
@@ -142,32 +166,25 @@ def label_chunk(state, shape, rows, out):
         _seek(coord, lead, row, previous)
         previous = row
         start = row * length
-        for j in range(length):
-            i = start + j
-            v = state[i]
+        j = 0
+        while j < length:
+            v = state[start + j]
             if v == 0:
+                j += 1
                 continue
             if v != 1 and v != -1:
                 return -1
-            out[i] = i + 1
-            # Only the backward neighbours: the forward ones see this cell later.
-            for a in range(d):
-                if a == d - 1:
-                    if j == 0:
-                        continue
-                    other = i - 1
-                elif coord[a] == 0:
+            head = start + j
+            end = j + 1
+            while end < length and state[start + end] == v:
+                end += 1
+            for i in range(head, start + end):
+                out[i] = head + 1
+            for a in range(d - 1):
+                if coord[a] == 0:
                     continue
-                else:
-                    other = i - strides[a]
-                if state[other] != v:
-                    continue
-                ri = _find_in_place(out, i)
-                ro = _find_in_place(out, other)
-                if ri < ro:
-                    out[ro] = ri + 1
-                elif ro < ri:
-                    out[ri] = ro + 1
+                _unite_run(state, out, v, head, start + end, strides[a])
+            j = end
     # Resolve in place: a root (pointing at itself) opens the next label; any other cell
     # copies its parent's label, final already because the parent is an earlier cell.
     k = 0
@@ -206,6 +223,14 @@ def nonempty_rows(state, length):
         if state[i] != 0:
             flags[i // length] = 1
     return np.flatnonzero(flags).astype(np.int64)
+
+
+@serial
+def clear_rows(values, length, rows):
+    """Zero the listed rows (of ``length`` cells) of a flat array."""
+    for row in rows:
+        for i in range(row * length, (row + 1) * length):
+            values[i] = 0
 
 
 @serial
