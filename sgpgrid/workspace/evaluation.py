@@ -7,8 +7,8 @@ import time
 import numpy as np
 
 from sgpgrid.model import Mechanism
-from sgpgrid.workspace._kernels.evaluate import evaluate_block
 from sgpgrid.workspace import scratch
+from sgpgrid.workspace._kernels.evaluate import evaluate_block
 from sgpgrid.workspace.blocks import write_block
 from sgpgrid.workspace.bounds import box_outside_leg_limits
 from sgpgrid.workspace.checkpoint import Checkpoint
