@@ -49,6 +49,7 @@ def bench_engine(args, write_table, fmt, results_dir):
                 f"{r['chunks_skipped']} of {r['chunks']}",
                 fmt(plain),
                 f"{fmt(r['sparse_kernel_seconds'])} ({r['sparse_kernel_seconds'] / plain:.2f}x)",
+                fmt(r["encode_seconds"]),
                 fmt(r["engine_seconds"]),
                 f"**{r['engine_seconds'] / plain:.2f}x**",
                 r["peak_rss_mb"],
@@ -65,6 +66,7 @@ def bench_engine(args, write_table, fmt, results_dir):
             "chunks skipped by bounds",
             "plain kernel (1 thread)",
             "output-sensitive kernel (1 thread)",
+            "encode, chunks with cells (1 thread)",
             "engine (2 threads, store)",
             "engine / plain",
             "peak RSS MB",
@@ -72,7 +74,9 @@ def bench_engine(args, write_table, fmt, results_dir):
         rows,
         "The kernels run over every chunk box in turn with no store; the engine is "
         "`sgpgrid.evaluate` (interval bounds, the kernel, the codec and the store writes, on "
-        "two threads). All three give the same states (the task checks the counts; the "
+        "two threads); 'encode' is the state codec alone (lz4 and crc32c) on the chunks that "
+        "hold a cell, one thread; the rest of the engine's time is the store's I/O and the "
+        "executor. All three give the same states (the task checks the counts; the "
         "tests check every state bit for bit). Target: engine at most 0.25x the plain kernel.",
     )
 

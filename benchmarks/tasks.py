@@ -178,9 +178,10 @@ def task_table2(n: int) -> dict:
     }
 
 
-def _kernel_seconds(kernel, mech, grid, chunks) -> tuple[float, np.ndarray]:
+def _kernel_seconds(kernel, mech, grid, chunks, encode=None) -> tuple[float, np.ndarray]:
     """One thread: ``kernel`` over every chunk box in turn (no store); its seconds (the
-    kernel calls only) and the states' counts."""
+    kernel calls only) and the states' counts, and with ``encode`` (a chunk codec's encode)
+    the nanoseconds spent encoding the chunks that hold a cell."""
     from sgpgrid.workspace.chunking import all_chunks, chunk_grid, chunk_slices
 
     octa = mech.octahedral
@@ -202,7 +203,27 @@ def _kernel_seconds(kernel, mech, grid, chunks) -> tuple[float, np.ndarray]:
             evaluate_block(*args, np.zeros(2, np.int64))
         seconds += time.perf_counter() - start
         total += [np.count_nonzero(out == 1), np.count_nonzero(out == -1), 0]
+        if encode is not None and total.any():
+            padded = np.zeros(chunks, np.int8)
+            padded[tuple(slice(0, n) for n in out.shape)] = out
+            start = time.perf_counter()
+            encode(padded)
+            total[2] += int(1e9 * (time.perf_counter() - start))
     return seconds, total
+
+
+def _state_codec(chunks):
+    """The state array's whole-chunk codec, on a throwaway in-memory array."""
+    import zarr
+
+    from sgpgrid.workspace.chunkio import ChunkCodec
+    from sgpgrid.workspace.codecs import state_codec
+
+    array = zarr.create_array(
+        zarr.storage.MemoryStore(), shape=chunks, chunks=chunks, dtype="int8",
+        fill_value=0, compressors=state_codec(),
+    )  # fmt: skip
+    return ChunkCodec.of(array)
 
 
 def task_evaluate_engine(n: int) -> dict:
@@ -218,8 +239,9 @@ def task_evaluate_engine(n: int) -> dict:
     _kernel_seconds("plain", mech, grid_of("table2", 5), default_chunks((5,) * 6))
     _kernel_seconds("sparse", mech, grid_of("table2", 5), default_chunks((5,) * 6))
     plain, plain_counts = _kernel_seconds("plain", mech, grid, chunks)
-    sparse, sparse_counts = _kernel_seconds("sparse", mech, grid, chunks)
-    assert (plain_counts == sparse_counts).all(), "the kernels disagree"
+    codec = _state_codec(chunks)
+    sparse, sparse_counts = _kernel_seconds("sparse", mech, grid, chunks, codec.encode)
+    assert (plain_counts[:2] == sparse_counts[:2]).all(), "the kernels disagree"
     with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
         t0 = time.perf_counter()
         ws = evaluate(mech, grid, Path(tmp) / "w.zarr", progress=False)
@@ -233,6 +255,7 @@ def task_evaluate_engine(n: int) -> dict:
         "plain_kernel_seconds": round(plain, 3),
         "sparse_kernel_seconds": round(sparse, 3),
         "engine_seconds": round(engine, 3),
+        "encode_seconds": round(sparse_counts[2] / 1e9, 3),
         "threads": numba.config.NUMBA_NUM_THREADS,
         "nodes_in_leg_limits": stage["nodes_in_leg_limits"],
         "chunks": stage["chunks"],
