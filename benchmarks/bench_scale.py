@@ -110,8 +110,9 @@ def bench_cluster(args, write_table, fmt, results_dir):
         ],
         "Evaluate, label (local pass, merge, relabel) and project, the same store contents "
         "(the task compares the volumes and counts). The cluster is started and its workers "
-        "load the compiled kernels (a run at n = 5) before the timed run. Target: ratio at "
-        "most 1.3.",
+        "load the compiled kernels (the benchmarks' warm-up, run on every worker) before the "
+        "timed run; chunks go to the workers in batches, 8 tasks per worker and pass. "
+        "Target: ratio at most 1.3.",
     )
 
 

@@ -49,7 +49,9 @@ def task_cluster(n: int) -> dict:
         )
         with distributed.Client(cluster) as client:
             started = time.perf_counter() - start
-            warm, _ = _table2(Path(tmp) / "warm.zarr", 5, client)  # workers load the kernels
+            warm = time.perf_counter()
+            client.run(_warm_up)  # every worker loads the compiled kernels
+            warm = time.perf_counter() - warm
             on_dask, remote = _table2(Path(tmp) / "dask.zarr", n, client)
         cluster.close()
     assert local == remote, "the cluster run differs from the local one"

@@ -3,7 +3,8 @@
 The executor only schedules; it never changes what a chunk task computes. A task is a
 picklable callable taking one chunk index (a tuple of ints) and returning a small result.
 Locally at most ``2 * workers`` chunks are in flight, so memory stays bounded by a few
-chunks; on Dask every chunk is submitted at once and the scheduler bounds the work.
+chunks; on Dask the chunks are submitted at once in batches (:data:`TASKS_PER_WORKER` per
+worker) and the scheduler bounds the work.
 """
 
 from __future__ import annotations
@@ -19,6 +20,9 @@ from sgpgrid._jit import num_threads
 
 ChunkIndex = tuple[int, ...]
 DASK_RETRIES = 3
+# Chunks go to Dask in batches: a task costs the scheduler a few milliseconds (4.5 ms each
+# for no-op tasks on a 2-worker LocalCluster here), and 8 tasks per worker keep the load even.
+TASKS_PER_WORKER = 8
 
 
 @dataclass(frozen=True)
@@ -119,14 +123,31 @@ def _drain(pending: dict, bar, return_when) -> Iterator[tuple[ChunkIndex, Any]]:
         yield index, result
 
 
+def _run_batch(task, indices):
+    return [task(index) for index in indices]
+
+
+def _batches(chunks: list, workers: int) -> list[list]:
+    """Chunks dealt round-robin into about ``TASKS_PER_WORKER`` tasks per worker, so that
+    cheap and dear chunks (a grid's edge and its middle) mix in every task."""
+    count = min(len(chunks), max(1, TASKS_PER_WORKER * workers))
+    return [chunks[b::count] for b in range(count)]
+
+
 def _map_dask(task, chunks, client, bar) -> Iterator[tuple[ChunkIndex, Any]]:
     from distributed import as_completed
 
+    # The task goes to every worker once, not with each chunk: it can hold tables (the
+    # relabel pass's id lookup), and a worker keeps its arrays open from chunk to chunk.
+    [shared] = client.scatter([task], broadcast=True, hash=False)
+    workers = len(client.scheduler_info().get("workers", {})) or 1
     futures = {}
-    for index in chunks:
-        # retries: a chunk task writes only its own chunk, so running it again after its
-        # worker died (or it failed transiently) gives the same chunk
-        futures[client.submit(task, index, pure=False, retries=DASK_RETRIES)] = index
+    for batch in _batches(list(chunks), workers):
+        # retries: a chunk task writes only its own chunk, so running a batch again after
+        # its worker died (or it failed transiently) gives the same chunks
+        future = client.submit(_run_batch, shared, batch, pure=False, retries=DASK_RETRIES)
+        futures[future] = batch
     for future in as_completed(futures):
-        bar.update()
-        yield futures[future], future.result()
+        for index, result in zip(futures[future], future.result(), strict=True):
+            bar.update()
+            yield index, result
