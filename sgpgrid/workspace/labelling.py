@@ -269,8 +269,10 @@ def label_workspace(workspace, **options) -> ComponentTable:
         The components, sorted by id.
     """
     workspace.require_complete("evaluate", "run `sgpgrid evaluate` first")
+    # a 6-D workspace records its projection onto position space; a 3-D one (a fixed
+    # orientation) is its own projection, and four masks of its size would be waste
     state = workspace.group.get("state")
-    options.setdefault("project", getattr(state, "ndim", 0) >= POSITION_AXES)
+    options.setdefault("project", getattr(state, "ndim", 0) > POSITION_AXES)
     return label_store(workspace.group, **options)
 
 

@@ -9,6 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from sgpgrid.workspace import map_chunks
+from sgpgrid.workspace.executor import TASKS_PER_WORKER, _batches
 from sgpgrid.workspace.chunking import (
     MIN_CHUNKS,
     TARGET_CHUNK_CELLS,
@@ -94,3 +95,15 @@ def test_at_most_twice_the_workers_are_in_flight():
         assert len(submitted) - seen <= 4
     assert seen == 40
     assert running["most"] <= 2
+
+
+@given(st.integers(0, 300), st.integers(1, 70))
+def test_dask_batches_hold_every_chunk_once_and_mix_the_grid(count, workers):
+    chunks = [(i,) for i in range(count)]
+    batches = _batches(chunks, workers)
+    assert sorted(c for batch in batches for c in batch) == chunks
+    assert len(batches) == min(count, TASKS_PER_WORKER * workers)
+    if batches:
+        sizes = [len(b) for b in batches]
+        assert max(sizes) - min(sizes) <= 1  # even
+        assert all(b == chunks[i :: len(batches)] for i, b in enumerate(batches))  # dealt
