@@ -91,8 +91,8 @@ def bench_cluster(args, write_table, fmt, results_dir):
         [
             "grid",
             "chunks",
-            "2 local threads",
-            "LocalCluster, 2 worker processes",
+            "2 local threads (median)",
+            "LocalCluster, 2 worker processes (median)",
             "overhead ratio",
             "cluster start",
             "workers' warm-up",
@@ -109,7 +109,9 @@ def bench_cluster(args, write_table, fmt, results_dir):
             ]
         ],
         "Evaluate, label (local pass, merge, relabel) and project, the same store contents "
-        "(the task compares the volumes and counts). The cluster is started and its workers "
+        "(the task compares the volumes and counts); medians of 3 alternating runs each, "
+        f"threads {' / '.join(fmt(t) for t in r['threads_runs'])}, cluster "
+        f"{' / '.join(fmt(t) for t in r['cluster_runs'])}. The cluster is started and its workers "
         "load the compiled kernels (the benchmarks' warm-up, run on every worker) before the "
         "timed run; chunks go to the workers in batches, 8 tasks per worker and pass. "
         "Target: ratio at most 1.3.",

@@ -36,13 +36,15 @@ def _table2(path: Path, n: int, client=None) -> tuple[float, dict]:
     return seconds, {"positive": positive.__dict__, "negative": negative.__dict__}
 
 
-def task_cluster(n: int) -> dict:
-    """Threads against a 2-worker LocalCluster (one thread each), Table 2 at ``n``."""
+def task_cluster(n: int, repeats: int = 3) -> dict:
+    """Threads against a 2-worker LocalCluster (one thread each), Table 2 at ``n``: the
+    runs alternate, ``repeats`` of each, and the medians are compared (one run on two cores
+    moves by 20 % from run to run)."""
     import distributed
 
     _warm_up()
+    threads, on_dask = [], []
     with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
-        threads, local = _table2(Path(tmp) / "threads.zarr", n)
         start = time.perf_counter()
         cluster = distributed.LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
@@ -52,13 +54,19 @@ def task_cluster(n: int) -> dict:
             warm = time.perf_counter()
             client.run(_warm_up)  # every worker loads the compiled kernels
             warm = time.perf_counter() - warm
-            on_dask, remote = _table2(Path(tmp) / "dask.zarr", n, client)
+            for i in range(repeats):
+                seconds, local = _table2(Path(tmp) / f"threads{i}.zarr", n)
+                threads.append(seconds)
+                seconds, remote = _table2(Path(tmp) / f"dask{i}.zarr", n, client)
+                on_dask.append(seconds)
+                assert local == remote, "the cluster run differs from the local one"
         cluster.close()
-    assert local == remote, "the cluster run differs from the local one"
     return {
         "n": n,
-        "threads_seconds": round(threads, 3),
-        "cluster_seconds": round(on_dask, 3),
+        "threads_seconds": round(float(np.median(threads)), 3),
+        "cluster_seconds": round(float(np.median(on_dask)), 3),
+        "threads_runs": [round(t, 3) for t in threads],
+        "cluster_runs": [round(t, 3) for t in on_dask],
         "cluster_start_seconds": round(started, 3),
         "cluster_warm_up_seconds": round(warm, 3),
         "chunks": int(np.prod(chunk_grid(grid_of("table2", n).shape, _chunks(n)))),

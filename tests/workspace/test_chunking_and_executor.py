@@ -9,7 +9,6 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from sgpgrid.workspace import map_chunks
-from sgpgrid.workspace.executor import TASKS_PER_WORKER, _batches
 from sgpgrid.workspace.chunking import (
     MIN_CHUNKS,
     TARGET_CHUNK_CELLS,
@@ -18,6 +17,7 @@ from sgpgrid.workspace.chunking import (
     default_chunks,
     flat_chunk,
 )
+from sgpgrid.workspace.executor import TASKS_PER_WORKER, _batches
 
 # The chunk shape is part of a workspace's definition hash: a change here makes every store
 # written before refuse to resume. These are the shapes sgpgrid 0.1 chose.

@@ -10,24 +10,33 @@ from __future__ import annotations
 
 import numpy as np
 
-from sgpgrid._jit import serial
+from sgpgrid._jit import inlined, serial
 
 
 @serial
 def det4(m):
     """Determinant of a 4 x 4 matrix by 2 x 2 minors (Laplace expansion on two rows)."""
-    s0 = m[0, 0] * m[1, 1] - m[1, 0] * m[0, 1]
-    s1 = m[0, 0] * m[1, 2] - m[1, 0] * m[0, 2]
-    s2 = m[0, 0] * m[1, 3] - m[1, 0] * m[0, 3]
-    s3 = m[0, 1] * m[1, 2] - m[1, 1] * m[0, 2]
-    s4 = m[0, 1] * m[1, 3] - m[1, 1] * m[0, 3]
-    s5 = m[0, 2] * m[1, 3] - m[1, 2] * m[0, 3]
-    c5 = m[2, 2] * m[3, 3] - m[3, 2] * m[2, 3]
-    c4 = m[2, 1] * m[3, 3] - m[3, 1] * m[2, 3]
-    c3 = m[2, 1] * m[3, 2] - m[3, 1] * m[2, 2]
-    c2 = m[2, 0] * m[3, 3] - m[3, 0] * m[2, 3]
-    c1 = m[2, 0] * m[3, 2] - m[3, 0] * m[2, 2]
-    c0 = m[2, 0] * m[3, 1] - m[3, 0] * m[2, 1]
+    return det4_of(
+        m[0, 0], m[0, 1], m[0, 2], m[0, 3], m[1, 0], m[1, 1], m[1, 2], m[1, 3],
+        m[2, 0], m[2, 1], m[2, 2], m[2, 3], m[3, 0], m[3, 1], m[3, 2], m[3, 3],
+    )  # fmt: skip
+
+
+@inlined
+def det4_of(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33):
+    """:func:`det4` of the matrix given entry by entry (row-major), in registers."""
+    s0 = a00 * a11 - a10 * a01
+    s1 = a00 * a12 - a10 * a02
+    s2 = a00 * a13 - a10 * a03
+    s3 = a01 * a12 - a11 * a02
+    s4 = a01 * a13 - a11 * a03
+    s5 = a02 * a13 - a12 * a03
+    c5 = a22 * a33 - a32 * a23
+    c4 = a21 * a33 - a31 * a23
+    c3 = a21 * a32 - a31 * a22
+    c2 = a20 * a33 - a30 * a23
+    c1 = a20 * a32 - a30 * a22
+    c0 = a20 * a31 - a30 * a21
     return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
 
 
@@ -111,20 +120,7 @@ def det_k_octahedral_scalar(px, py, pz, rm, base, tri_vertex, tri_legs):
     a10, a11, a12, a13 = _leg_pair_plane(base, tri_legs, 0, v0x, v0y, v0z)
     a20, a21, a22, a23 = _leg_pair_plane(base, tri_legs, 1, v1x, v1y, v1z)
     a30, a31, a32, a33 = _leg_pair_plane(base, tri_legs, 2, v2x, v2y, v2z)
-    # det4's 2 x 2 minors, in its order
-    s0 = a00 * a11 - a10 * a01
-    s1 = a00 * a12 - a10 * a02
-    s2 = a00 * a13 - a10 * a03
-    s3 = a01 * a12 - a11 * a02
-    s4 = a01 * a13 - a11 * a03
-    s5 = a02 * a13 - a12 * a03
-    c5 = a22 * a33 - a32 * a23
-    c4 = a21 * a33 - a31 * a23
-    c3 = a21 * a32 - a31 * a22
-    c2 = a20 * a33 - a30 * a23
-    c1 = a20 * a32 - a30 * a22
-    c0 = a20 * a31 - a30 * a21
-    return s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
+    return det4_of(a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33)
 
 
 @serial
