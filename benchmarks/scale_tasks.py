@@ -18,6 +18,7 @@ from benchmarks.tasks import _warm_up, grid_of
 from sgpgrid import Mechanism, evaluate, label
 from sgpgrid.analysis import bounded_volume_of
 from sgpgrid.workspace import label_passes as passes
+from sgpgrid.workspace._kernels import unionfind as uf
 from sgpgrid.workspace.blocks import read_block, write_block
 from sgpgrid.workspace.bounds import box_outside_leg_limits
 from sgpgrid.workspace.chunking import all_chunks, chunk_grid, chunk_slices
@@ -140,7 +141,7 @@ def _relabel_seconds(state, labels, index) -> float:
     block = read_block(state, index, expected=True, padded=True)
     chunk = passes._label_block(block, index)
     lookup = np.arange(chunk.k + 1, dtype=np.int64)
-    passes.uf.relabel(int(chunk.shape[-1]), chunk.rows, chunk.labels, lookup, chunk.labels)
+    uf.relabel(int(chunk.shape[-1]), chunk.rows, chunk.labels, lookup, chunk.labels)
     out = chunk.labels.reshape(block.shape)
     write_block(labels, index, out)
     project_chunk(block, out, (1, 2), chunk.rows)

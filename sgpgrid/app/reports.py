@@ -13,9 +13,7 @@ import numpy as np
 
 from sgpgrid.analysis import PositionMasks, bounded_volume_of, grid_summary, position_masks
 from sgpgrid.workspace import Execution, Workspace, writer_lock
-from sgpgrid.workspace.codecs import RECORD_CONFIG, record_codec
-
-_PROJECTION = "projection"
+from sgpgrid.workspace.positions import read_projection, write_projection
 
 
 def volume_report(workspace: Workspace, output: Path, execution: Execution) -> list:
@@ -88,25 +86,15 @@ def _volume_markdown(report: dict, *, fixed: bool) -> str:
 def _save_projection(workspace: Workspace, masks: PositionMasks) -> None:
     stack = np.stack(
         [masks.positive, masks.negative, masks.largest_positive, masks.largest_negative]
-    ).astype(np.uint8)
+    )
     with writer_lock(workspace.store):
-        workspace.group.create_array(
-            _PROJECTION,
-            shape=stack.shape,
-            chunks=stack.shape,
-            dtype="uint8",
-            compressors=record_codec(),
-            config=RECORD_CONFIG,
-            dimension_names=("mask", *workspace.dimension_names[:3]),
-            attributes={"masks": ["positive", "negative", "largest_positive", "largest_negative"]},
-            overwrite=True,
-        )[...] = stack
+        write_projection(workspace.group, stack, workspace.dimension_names[:3])
 
 
 def load_projection(workspace: Workspace, execution: Execution) -> PositionMasks:
-    """The position projection saved by the volume stage, or computed now."""
-    if _PROJECTION in workspace.group:
-        stack = workspace.group[_PROJECTION][...].astype(bool)
+    """The position projection saved in the store, or computed now."""
+    stack = read_projection(workspace.group)
+    if stack is not None:
         return PositionMasks(*stack, cell_volume=workspace.grid.cell_volume)
     return position_masks(
         workspace, workers=execution.workers, progress=execution.progress, client=execution.client

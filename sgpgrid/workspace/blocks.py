@@ -76,10 +76,8 @@ def read_block(
             f"array {array.path!r}, chunk {index}: the chunk is missing from the store "
             f"although its record says it holds data; {damage_hint(array)}"
         )
-    shape = tuple(
-        min(c, n - i * c) for i, c, n in zip(index, array.chunks, array.shape, strict=True)
-    )
-    return np.full(array.chunks if padded else shape, array.fill_value, array.dtype)
+    shape = array.chunks if padded else [r.stop for r in chunkio.valid_region(array, index)]
+    return np.full(shape, array.fill_value, array.dtype)
 
 
 def write_block(array: zarr.Array, index, block: np.ndarray) -> None:

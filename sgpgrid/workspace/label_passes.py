@@ -1,163 +1,53 @@
 """The passes of the out-of-core labeller; :mod:`sgpgrid.workspace.labelling` is the public layer.
 
-Work data while labelling, under the group holding ``state``::
-
-    _label_work/<flat>.npz     one record per nonempty chunk (C-order chunk number): its
-                               statistics rows (k_c rows, so k_c is implicit) and the nonzero
-                               cells of its boundary hyperplanes (face positions + signed
-                               local labels), written atomically through the Zarr store's
-                               key-value API, so any store (local, memory, remote) works
-    checkpoint/label_local_padded   finished chunks of the local pass
-    checkpoint/label_relabel   finished chunks of the relabel pass
+The local pass labels every chunk alone and records its statistics and faces
+(:mod:`.label_records`); the merge unions provisional ids across chunk faces and numbers the
+components; the relabel pass (:mod:`.label_relabel`) writes the labels.
 
 Faces are stored sparse (only nonzero cells): a workspace grid is mostly outside the leg
 limits, so a face record is a small fraction of the face. Local labels are not stored at
 all: the relabel pass recomputes them (the local labelling is deterministic), which costs
 less than writing and re-reading an int32 copy of the grid. Chunks whose state is all zero
 produce no record and are never written. The merge and resolve steps keep nothing on disk:
-they are recomputed from the records on every run. Everything here is deleted at the end.
+they are recomputed from the records on every run.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numcodecs
-import numcodecs.blosc
 import numpy as np
 import zarr
 
 from sgpgrid.errors import StoreError
-from sgpgrid.workspace import keyvalue, scratch
+from sgpgrid.workspace import scratch
 from sgpgrid.workspace._kernels import unionfind as uf
 from sgpgrid.workspace._kernels.faces import walk_faces
-from sgpgrid.workspace.blocks import read_block, write_block
+from sgpgrid.workspace.blocks import read_block
 from sgpgrid.workspace.checkpoint import Checkpoint, checkpoint_key, remove_checkpoint
 from sgpgrid.workspace.chunking import all_chunks, flat_chunk
 from sgpgrid.workspace.chunking import chunk_grid as _chunk_grid
-from sgpgrid.workspace.chunkio import valid_region
-from sgpgrid.workspace.codecs import RECORD_CONFIG, label_codec
 from sgpgrid.workspace.executor import Execution
-from sgpgrid.workspace.positions import (
-    MASKS,
-    POSITION_AXES,
-    ChunkProjections,
-    project_chunk,
-    write_projection,
+from sgpgrid.workspace.label_records import (
+    _OLD_LOCAL_STAGE,
+    LOCAL_STAGE,
+    RELABEL_STAGE,
+    WORK,
+    Records,
+    _face_index,
+    remove_work,
 )
 from sgpgrid.workspace.stage import run_pending
 
-WORK = "_label_work"
-# Records list face positions on the padded chunk shape (sgpgrid 0.4); a local pass of
-# sgpgrid 0.3 (checkpoint "label_local", positions on the valid region) is not resumed.
-LOCAL_STAGE = "label_local_padded"
-_OLD_LOCAL_STAGE = "label_local"
-RELABEL_STAGE = "label_relabel"
+__all__ = [  # the records' names too: the passes and their tests use them together
+    "LOCAL_STAGE", "RELABEL_STAGE", "WORK", "Records", "Resolved", "chunk_faces", "chunk_grid",
+    "local_pass", "merge_and_resolve", "remove_work",
+]  # fmt: skip
 
 
 def chunk_grid(state: zarr.Array) -> tuple[int, ...]:
     """Number of chunks along each axis of ``state``."""
     return _chunk_grid(state.shape, state.chunks)
-
-
-class Records:
-    """Per-chunk records of the local pass, kept in the group's store (any Zarr store).
-
-    A record is one value: an int64 header ``[k, columns, s, n_1 .. n_4d, b_1 .. b_4d]``,
-    then the statistics rows (``k`` x ``columns`` int64, compressed to ``s`` bytes), then the
-    face arrays (for each axis: lo cells, lo signed, hi cells, hi signed; ``n_j`` int32 values
-    compressed to ``b_j`` bytes). Cells are ascending face positions, stored as differences,
-    so they compress to a few bits each: uncompressed, the records of Table 2's n = 81 grid
-    took 34 GB. Readers fetch byte ranges: the merge needs one face of a neighbour, not its
-    whole record.
-    """
-
-    def __init__(self, group: zarr.Group, ndim: int):
-        self.store = group.store
-        self.ndim = ndim
-        self.prefix = f"{group.path}/{WORK}" if group.path else WORK
-        self.header_bytes = 8 * (3 + 8 * ndim)
-
-    def _key(self, flat: int) -> str:
-        return f"{self.prefix}/{flat}"
-
-    def put(self, flat: int, stats: np.ndarray, faces: list[np.ndarray]) -> None:
-        packed_stats = _pack(np.ascontiguousarray(stats, np.int64))
-        packed = [
-            _pack(np.diff(f, prepend=np.int32(0)).astype(np.int32) if j % 2 == 0 else f)
-            for j, f in enumerate(np.ascontiguousarray(f, np.int32) for f in faces)
-        ]
-        header = np.array(
-            [*stats.shape, len(packed_stats), *(f.size for f in faces), *map(len, packed)],
-            np.int64,
-        )
-        data = b"".join([header.tobytes(), packed_stats, *packed])
-        keyvalue.set_bytes(self.store, self._key(flat), data)
-
-    def _ranges(self, requests: list[tuple[int, int, int]]) -> list[bytes | None]:
-        return [keyvalue.get_bytes(self.store, self._key(f), a, b) for f, a, b in requests]
-
-    def headers(self, flats: list[int]) -> list[np.ndarray | None]:
-        """Headers of several records (None where a chunk has no record: all zero)."""
-        raw = self._ranges([(f, 0, self.header_bytes) for f in flats])
-        return [None if r is None else np.frombuffer(r, np.int64) for r in raw]
-
-    def stats(self, flat: int, header: np.ndarray) -> np.ndarray:
-        k, columns, size = (int(v) for v in header[:3])
-        start = self.header_bytes
-        (raw,) = self._ranges([(flat, start, start + size)])
-        return _unpack(raw, np.int64, k * columns).reshape(k, columns)
-
-    def faces(self, wanted: list[tuple[int, np.ndarray, int]]) -> list[np.ndarray]:
-        """``(flat, header, j)`` -> face array j of that record, fetched in one round trip."""
-        requests, counts = [], []
-        faces = 4 * self.ndim
-        for flat, header, j in wanted:
-            sizes = header[3 + faces :]
-            start = self.header_bytes + int(header[2]) + int(sizes[:j].sum())
-            requests.append((flat, start, start + int(sizes[j])))
-            counts.append((int(header[3 + j]), j))
-        out = []
-        for raw, (count, j) in zip(self._ranges(requests), counts, strict=True):
-            values = _unpack(raw, np.int32, count)
-            out.append(np.cumsum(values, dtype=np.int64).astype(np.int32) if j % 2 == 0 else values)
-        return out
-
-    def clear(self) -> None:
-        keyvalue.delete_prefix(self.store, self.prefix)
-
-    def keys(self) -> list[str]:
-        """Keys of the records present (empty once labelling has cleaned up)."""
-        return keyvalue.list_prefix(self.store, self.prefix)
-
-
-_PACKER = numcodecs.Blosc(cname="lz4", clevel=5, shuffle=numcodecs.Blosc.SHUFFLE)
-
-
-def _pack(values: np.ndarray) -> bytes:
-    return bytes(_PACKER.encode(values)) if values.size else b""
-
-
-def _unpack(raw: bytes | None, dtype, count: int) -> np.ndarray:
-    if count == 0:
-        return np.zeros(0, dtype)
-    if raw is None:
-        raise StoreError("a labelling work record is missing; rerun with overwrite=True")
-    out = np.empty(count, dtype)
-    numcodecs.blosc.decompress(raw, out)
-    return out
-
-
-def _face_index(side: str, axis: int) -> int:
-    """Position of a face's cells array in a record (its signed labels follow it)."""
-    return 4 * axis + (0 if side == "lo" else 2)
-
-
-def remove_work(group: zarr.Group) -> None:
-    """Delete the work records and both passes' checkpoints, if present."""
-    Records(group, 0).clear()
-    for stage in (LOCAL_STAGE, _OLD_LOCAL_STAGE, RELABEL_STAGE):
-        remove_checkpoint(group, stage)
 
 
 @dataclass
@@ -181,7 +71,11 @@ def _flattened(block: np.ndarray) -> _Chunk:
 def _label_block(block: np.ndarray, index, labels: np.ndarray | None = None) -> _Chunk:
     """Local labels of one chunk (:func:`unionfind.label_chunk`), into ``labels`` if given
     (zero-filled, one int32 per cell)."""
-    chunk = _flattened(block)
+    return _label_chunk(_flattened(block), index, labels)
+
+
+def _label_chunk(chunk: _Chunk, index, labels: np.ndarray | None = None) -> _Chunk:
+    """:func:`_label_block` of a chunk already flattened (its rows already found)."""
     chunk.labels = np.zeros(chunk.state.size, np.int32) if labels is None else labels
     k = uf.label_chunk(chunk.state, chunk.shape, chunk.rows, chunk.labels)
     if k < 0:
@@ -241,7 +135,7 @@ class LocalTask:
         block = _read_state(self.state, index, expected)
         chunk = _flattened(block)
         with scratch.zeroed("label: local", (block.size,), np.int32, _cleared_rows(chunk)) as buf:
-            chunk = _label_block(block, index, buf)
+            _label_chunk(chunk, index, buf)
             if chunk.k == 0:
                 return 0
             self._record(index, chunk)
@@ -382,144 +276,3 @@ def merge_and_resolve(group: zarr.Group, state: zarr.Array, execution: Execution
     final[components[order]] = np.arange(1, rows.shape[0] + 1, dtype=np.int64)
     lookup = final[roots]
     return Resolved(rows=rows, lookup=lookup, offsets=offsets, counts=counts, aspects=aspects)
-
-
-def label_dtype(components: int) -> np.dtype:
-    """int32 if the ids fit, else int64."""
-    return np.dtype(np.int32 if components <= np.iinfo(np.int32).max else np.int64)
-
-
-class RelabelTask:
-    """Write one chunk of ``labels``: local labels (recomputed) through the final ids; with
-    ``projections``, also record the chunk's position masks (:mod:`.positions`)."""
-
-    def __init__(self, state, labels, resolved: Resolved, grid, projections=None):
-        self.state = state
-        self.labels = labels
-        self.resolved = resolved
-        self.grid = grid
-        self.projections = projections
-        self.largest = (_largest_id(resolved.rows, 1), _largest_id(resolved.rows, -1))
-
-    def __call__(self, index: tuple[int, ...]) -> None:
-        c = flat_chunk(index, self.grid)
-        if self.resolved.counts[c] == 0:
-            return  # all background (known from the local pass): the fill value says 0
-        block = _read_state(self.state, index, True)
-        chunk = _flattened(block)
-        cleared = _cleared_rows(chunk)
-        with (
-            scratch.zeroed("label: local", (block.size,), np.int32, cleared) as local,
-            scratch.zeroed("label: out", (block.size,), self.labels.dtype, cleared) as out,
-        ):
-            out = self._final_labels(chunk, block, index, c, local, out).reshape(block.shape)
-            write_block(self.labels, index, out)
-            if self.projections is not None:
-                masks = project_chunk(block, out, self.largest, chunk.rows)
-                region = valid_region(self.state, index)[:POSITION_AXES]
-                self.projections.put(c, masks[(slice(None), *region)])
-
-    def _final_labels(self, chunk: _Chunk, block, index, c: int, local, out) -> np.ndarray:
-        """The chunk's final labels, in ``out`` (or in ``local`` when both are int32);
-        both are zero-filled buffers of one value per cell."""
-        k = int(self.resolved.counts[c])
-        offset = int(self.resolved.offsets[c])
-        ids = self.resolved.lookup[offset : offset + k]
-        aspects = self.resolved.aspects[offset : offset + k]
-        positive, negative = np.count_nonzero(aspects == 1), np.count_nonzero(aspects == -1)
-        if positive <= 1 and negative <= 1:
-            # One local component per aspect at most: the sign alone gives the label, no
-            # union-find needed (the common case away from the workspace boundary).
-            ids_by_sign = {int(a): int(i) for a, i in zip(aspects, ids, strict=True)}
-            uf.relabel_by_sign(
-                chunk.state,
-                int(chunk.shape[-1]),
-                chunk.rows,
-                ids_by_sign.get(-1, 0),
-                ids_by_sign.get(1, 0),
-                out,
-            )
-            return out
-        chunk = _label_block(block, index, local)
-        if chunk.k != k:
-            raise StoreError(
-                f"state chunk {index} changed while labelling; rerun with overwrite=True"
-            )
-        lookup = np.zeros(k + 1, np.int64)
-        lookup[1:] = ids
-        # in place when the ids fit the local labels' int32
-        target = chunk.labels if self.labels.dtype == np.int32 else out
-        uf.relabel(int(chunk.shape[-1]), chunk.rows, chunk.labels, lookup, target)
-        return target
-
-
-def _largest_id(rows: np.ndarray, aspect: int) -> int:
-    """Id of the largest component of ``aspect`` (rows are sorted by id: the first one)."""
-    hits = np.flatnonzero(rows[:, uf.STAT_ASPECT] == aspect)
-    return int(hits[0]) + 1 if hits.size else 0
-
-
-def relabel_pass(
-    group: zarr.Group,
-    state: zarr.Array,
-    resolved: Resolved,
-    execution: Execution,
-    project: bool = False,
-) -> zarr.Array:
-    """Pass 4: write ``labels`` chunk by chunk (resuming a relabel pass under way); with
-    ``project``, also the position-space projection (:mod:`sgpgrid.workspace.positions`)."""
-    dtype = label_dtype(resolved.rows.shape[0])
-    key = checkpoint_key(group, RELABEL_STAGE)
-    labels = group.get("labels")
-    projections = ChunkProjections(group.store, f"{Records(group, 0).prefix}/projection")
-    resuming = (
-        key in group
-        and isinstance(labels, zarr.Array)
-        and labels.shape == state.shape
-        and labels.chunks == state.chunks
-        and labels.dtype == dtype
-    )
-    if not resuming:
-        remove_checkpoint(group, RELABEL_STAGE)
-        projections.clear()
-        labels = group.create_array(
-            "labels",
-            shape=state.shape,
-            chunks=state.chunks,
-            dtype=dtype,
-            fill_value=0,
-            compressors=label_codec(),
-            dimension_names=state.metadata.dimension_names,
-            config=RECORD_CONFIG,  # only chunks with labels are written: no all-zero scan
-            overwrite=True,
-        )
-    grid = chunk_grid(state)
-    task = RelabelTask(state, labels, resolved, grid, projections if project else None)
-    checkpoint = Checkpoint(group, RELABEL_STAGE, grid)
-    run_pending(checkpoint, task, execution, "label: relabel")
-    if project:
-        _write_projection(group, state, resolved, projections, grid)
-    return labels
-
-
-def _write_projection(group, state, resolved: Resolved, projections, grid) -> None:
-    """OR the chunks' recorded masks into the stored projection."""
-    masks = np.zeros((len(MASKS), *state.shape[:POSITION_AXES]), bool)
-    for index in all_chunks(grid):
-        c = flat_chunk(index, grid)
-        if resolved.counts[c] == 0:
-            continue
-        region = tuple(
-            slice(i * n, min((i + 1) * n, size))
-            for i, n, size in zip(index, state.chunks, state.shape, strict=True)
-        )[:POSITION_AXES]
-        shape = (len(MASKS), *(r.stop - r.start for r in region))
-        recorded = projections.get(c, shape)
-        if recorded is None:
-            raise StoreError(
-                f"the relabel pass left no projection record for chunk {index}; rerun the "
-                "labelling with overwrite=True"
-            )
-        masks[(slice(None), *region)] |= recorded.astype(bool)
-    names = state.metadata.dimension_names
-    write_projection(group, masks, None if names is None else names[:POSITION_AXES])

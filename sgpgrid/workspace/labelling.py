@@ -34,6 +34,7 @@ from sgpgrid.workspace.blocks import read_whole
 from sgpgrid.workspace.codecs import RECORD_CONFIG, label_codec
 from sgpgrid.workspace.evaluation import occupied_chunks
 from sgpgrid.workspace.executor import Execution
+from sgpgrid.workspace.label_relabel import relabel_pass
 from sgpgrid.workspace.lock import writer_lock
 from sgpgrid.workspace.positions import POSITION_AXES, remove_projection
 from sgpgrid.workspace.stage import set_stage, stages_of
@@ -240,14 +241,14 @@ def _label_locked(
     seconds = {"local": lap()}
     resolved = passes.merge_and_resolve(group, state, execution)
     seconds["merge"] = lap()
-    passes.relabel_pass(group, state, resolved, execution, project=project)
+    relabel_pass(group, state, resolved, execution, project=project)
     seconds["relabel"] = lap()
     table = ComponentTable._from_rows(resolved.rows, tuple(state.shape))
     del resolved
     table._save(group)
     record = {"complete": True, "components": len(table), "seconds_last_run": seconds}
     if project:
-        record["projection"] = True  # projection/ belongs to these labels
+        record["projection"] = True  # the stored projection belongs to these labels
     set_stage(group, STAGE, record)
     passes.remove_work(group)
     return table

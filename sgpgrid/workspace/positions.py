@@ -4,9 +4,9 @@ A position cell belongs to an aspect if any orientation cell above it does (pape
 3.4; docs/model.md section 7), and to that aspect's largest component likewise. The relabel
 pass of the labeller (:mod:`sgpgrid.workspace.label_passes`) has every chunk's states and
 final labels in memory, so it projects the chunk there and then, into a small per-chunk work
-record; when the pass ends the records are OR-ed into four boolean ``(nx, ny, nz)`` arrays
-under ``projection/`` in the store. Reading the projection is then a read of four small
-arrays instead of every state and labels chunk again.
+record; when the pass ends the records are OR-ed into the store's ``projection`` array
+(the four masks, ``(4, nx, ny, nz)``; the layout the volume report already saved). Reading
+the projection is then one small array instead of every state and labels chunk again.
 """
 
 from __future__ import annotations
@@ -86,26 +86,27 @@ class ChunkProjections:
 
 
 def write_projection(group: zarr.Group, masks: np.ndarray, dimension_names=None) -> None:
-    """Store the four masks (bool ``(4, nx, ny, nz)``) under ``projection/``."""
-    for name, mask in zip(MASKS, masks, strict=True):
-        group.create_array(
-            f"{GROUP}/{name}",
-            shape=mask.shape,
-            chunks=mask.shape,
-            dtype=bool,
-            fill_value=False,
-            compressors=record_codec(),
-            dimension_names=dimension_names,
-            config=RECORD_CONFIG,
-            overwrite=True,
-        )[...] = mask
+    """Store the four masks (``(4, nx, ny, nz)``, rows as :data:`MASKS`) as the array
+    ``projection`` (uint8; dimensions ``mask`` and the position axes)."""
+    group.create_array(
+        GROUP,
+        shape=masks.shape,
+        chunks=masks.shape,
+        dtype="uint8",
+        compressors=record_codec(),
+        config=RECORD_CONFIG,
+        dimension_names=None if dimension_names is None else ("mask", *dimension_names),
+        attributes={"masks": list(MASKS)},
+        overwrite=True,
+    )[...] = np.asarray(masks, np.uint8)
 
 
 def read_projection(group: zarr.Group) -> np.ndarray | None:
     """The stored masks (bool ``(4, nx, ny, nz)``), or None if the store has none."""
-    if GROUP not in group or any(f"{GROUP}/{name}" not in group for name in MASKS):
+    array = group.get(GROUP)
+    if not isinstance(array, zarr.Array) or array.ndim != 1 + POSITION_AXES:
         return None
-    return np.stack([read_whole(group[f"{GROUP}/{name}"]).astype(bool) for name in MASKS])
+    return read_whole(array).astype(bool)
 
 
 def remove_projection(group: zarr.Group) -> None:

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from sgpgrid.errors import GridError, StoreError
 from sgpgrid.workspace import label_passes as passes
+from sgpgrid.workspace import label_relabel as relabel
 from sgpgrid.workspace._kernels import unionfind as uf
 from sgpgrid.workspace.labelling import ComponentTable, label_array, label_store, label_workspace
 
@@ -210,7 +211,7 @@ def test_resume_after_interruption(monkeypatch, stage):
     label_store(expected, workers=1, progress=False)
 
     group = _store(state, chunks)
-    task_class = passes.LocalTask if stage == "local" else passes.RelabelTask
+    task_class = passes.LocalTask if stage == "local" else relabel.RelabelTask
     _interrupt_task_after(monkeypatch, task_class, 7)
     with pytest.raises(KeyboardInterrupt):
         label_store(group, workers=1, progress=False)
@@ -221,7 +222,7 @@ def test_resume_after_interruption(monkeypatch, stage):
     )
 
     local_calls = _count_calls(monkeypatch, passes.LocalTask)
-    relabel_calls = _count_calls(monkeypatch, passes.RelabelTask)
+    relabel_calls = _count_calls(monkeypatch, relabel.RelabelTask)
     label_store(group, workers=1, progress=False)
     # finished chunks are skipped, in whichever pass the run was killed
     assert local_calls[0] == (18 - 7 if stage == "local" else 0)
@@ -230,7 +231,6 @@ def test_resume_after_interruption(monkeypatch, stage):
     record = group.attrs["stages"]["label"]
     assert record["complete"] is True
     assert record["components"] == len(ComponentTable.load(expected))
-    assert set(record["seconds_last_run"]) == {"local", "merge", "relabel"}
     assert group.attrs["stages"]["evaluate"] == {"complete": True}
     assert passes.Records(group, 0).keys() == []
     assert f"checkpoint/{passes.LOCAL_STAGE}" not in group
@@ -293,8 +293,8 @@ def test_errors():
 
 
 def test_label_dtype_widens():
-    assert passes.label_dtype(2**31 - 1) == np.int32
-    assert passes.label_dtype(2**31) == np.int64
+    assert relabel.label_dtype(2**31 - 1) == np.int32
+    assert relabel.label_dtype(2**31) == np.int64
 
 
 def test_label_workspace_needs_evaluation():

@@ -23,6 +23,7 @@ from sgpgrid.errors import GridError, StoreDamagedError
 from sgpgrid.model._kernels import kinematics as _k
 from sgpgrid.workspace import keyvalue
 from sgpgrid.workspace import label_passes as passes
+from sgpgrid.workspace import label_relabel as relabel
 from sgpgrid.workspace._kernels import unionfind as uf
 from sgpgrid.workspace._kernels.evaluate import _hadamard_cap
 from sgpgrid.workspace.blocks import chunk_key, read_block, write_block
@@ -206,7 +207,7 @@ def test_a_resumed_relabel_pass_records_the_same_projection(tmp_path, monkeypatc
     expected = _workspace(tmp_path, "a.zarr")
     label(expected, progress=False)
     ws = _workspace(tmp_path, "b.zarr")
-    original = passes.RelabelTask.__call__
+    original = relabel.RelabelTask.__call__
     calls = [0]
 
     def killed_after_five(self, index):
@@ -215,7 +216,7 @@ def test_a_resumed_relabel_pass_records_the_same_projection(tmp_path, monkeypatc
         calls[0] += 1
         return original(self, index)
 
-    monkeypatch.setattr(passes.RelabelTask, "__call__", killed_after_five)
+    monkeypatch.setattr(relabel.RelabelTask, "__call__", killed_after_five)
     with pytest.raises(KeyboardInterrupt):
         label(ws, progress=False)
     monkeypatch.undo()
@@ -248,3 +249,16 @@ def test_hadamard_cap_bounds_every_pose_with_legs_inside(seed, spread):
         # the tightest leg limit this pose satisfies: the cap must hold there too
         cap = _hadamard_cap(platform, np.nextafter(longest, np.inf))
         assert _k.twist_bound(pose[0], pose[1], pose[2], rm, offsets) <= cap
+
+
+def test_the_app_reads_the_recorded_projection(tmp_path):
+    """The volume report's saved projection and the labeller's recorded one are one array:
+    the figures of a store labelled but never reported read it (they failed on a group)."""
+    from sgpgrid.app.reports import load_projection
+    from sgpgrid.workspace import Execution
+
+    ws = _workspace(tmp_path)
+    label(ws, progress=False)
+    masks = load_projection(ws, Execution(progress=False))
+    np.testing.assert_array_equal(masks.positive, read_projection(ws.group)[0])
+    np.testing.assert_array_equal(masks.largest_negative, _from_chunks(ws)[3])
