@@ -28,7 +28,10 @@ from sgpgrid import Grid, Mechanism, paper
 from sgpgrid.planning import plan_assembly_change
 from sgpgrid.planning.assembly import _nearest_node, assembly_modes
 from sgpgrid.planning.planner import component_validity
-from sgpgrid.workspace import Execution, build_workspace, clearance, open_workspace
+from sgpgrid.stages.clearance import clearance
+from sgpgrid.stages.pipeline import build_workspace
+from sgpgrid.store import Execution
+from sgpgrid.workspace import open_workspace
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SEEDS = range(5)

@@ -50,7 +50,8 @@ ASPECTS = {1: "positive", -1: "negative"}
 def task_clearance(store: str) -> dict:
     """The clearance stage on ``store``, after the same stage on a tiny grid (warm-up)."""
     from benchmarks.bench_plan import build
-    from sgpgrid.workspace import clearance, open_workspace
+    from sgpgrid.stages.clearance import clearance
+    from sgpgrid.workspace import open_workspace
 
     with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
         warm = build(str(Path(tmp) / "w.zarr"), 5)["clearance_seconds"]

@@ -139,7 +139,9 @@ def eq17_grid(n: int):
 def build(store: str, n: int, with_clearance: bool = True) -> dict:
     """Evaluate + label (+ clearance) the Eq. 17 grid into ``store``; the stage seconds."""
     from sgpgrid import Mechanism
-    from sgpgrid.workspace import Execution, build_workspace, clearance
+    from sgpgrid.stages.clearance import clearance
+    from sgpgrid.stages.pipeline import build_workspace
+    from sgpgrid.store import Execution
 
     start = time.perf_counter()
     ws = build_workspace(Mechanism.paper(), eq17_grid(n), store, execution=Execution(None, False))

@@ -17,14 +17,14 @@ import numpy as np
 from benchmarks.tasks import _warm_up, grid_of
 from sgpgrid import Mechanism, evaluate, label
 from sgpgrid.analysis import bounded_volume_of
-from sgpgrid.workspace import label_passes as passes
-from sgpgrid.workspace._kernels import unionfind as uf
-from sgpgrid.workspace.blocks import read_block, write_block
-from sgpgrid.workspace.bounds import box_outside_leg_limits
-from sgpgrid.workspace.chunking import all_chunks, chunk_grid, chunk_slices
-from sgpgrid.workspace.evaluation import EvaluateChunk
-from sgpgrid.workspace.positions import project_chunk
-from sgpgrid.workspace.store import Workspace
+from sgpgrid.model.bounds import box_outside_leg_limits
+from sgpgrid.stages.evaluate.stage import EvaluateChunk
+from sgpgrid.stages.label import passes
+from sgpgrid.stages.label._kernels import unionfind as uf
+from sgpgrid.stages.label.projection import project_chunk
+from sgpgrid.store.blocks import read_block, write_block
+from sgpgrid.store.chunking import all_chunks, chunk_grid, chunk_slices
+from sgpgrid.workspace.workspace import Workspace
 
 
 def _table2(path: Path, n: int, client=None) -> tuple[float, dict]:
@@ -75,7 +75,7 @@ def task_cluster(n: int, repeats: int = 3) -> dict:
 
 
 def _chunks(n: int) -> tuple[int, ...]:
-    from sgpgrid.workspace.chunking import default_chunks
+    from sgpgrid.store.chunking import default_chunks
 
     return default_chunks(grid_of("table2", n).shape)
 

@@ -182,7 +182,7 @@ def _kernel_seconds(kernel, mech, grid, chunks, encode=None) -> tuple[float, np.
     """One thread: ``kernel`` over every chunk box in turn (no store); its seconds (the
     kernel calls only) and the states' counts, and with ``encode`` (a chunk codec's encode)
     the nanoseconds spent encoding the chunks that hold a cell."""
-    from sgpgrid.workspace.chunking import all_chunks, chunk_grid, chunk_slices
+    from sgpgrid.store.chunking import all_chunks, chunk_grid, chunk_slices
 
     octa = mech.octahedral
     total = np.zeros(3, np.int64)
@@ -193,8 +193,11 @@ def _kernel_seconds(kernel, mech, grid, chunks, encode=None) -> tuple[float, np.
         out = np.zeros(tuple(len(v) for v in nodes), np.int8)
         args = (nodes, float(grid.spacing[2]), mech.base, mech.platform, mech.leg_min,
                 mech.leg_max, octa.vertex_leg, octa.vertex_legs, octa.scale, out)  # fmt: skip
-        from sgpgrid.workspace._kernels.evaluate import evaluate_block
-        from sgpgrid.workspace._kernels.evaluate_plain import evaluate_block_plain
+        # the plain kernel is the tests' reference (tests/reference_evaluate.py)
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+        from reference_evaluate import evaluate_block_plain
+
+        from sgpgrid.stages.evaluate._kernels.evaluate import evaluate_block
 
         start = time.perf_counter()  # the kernel alone: not the allocation, not the check
         if kernel == "plain":
@@ -216,8 +219,8 @@ def _state_codec(chunks):
     """The state array's whole-chunk codec, on a throwaway in-memory array."""
     import zarr
 
-    from sgpgrid.workspace.chunkio import ChunkCodec
-    from sgpgrid.workspace.codecs import state_codec
+    from sgpgrid.store.chunkio import ChunkCodec
+    from sgpgrid.store.codecs import state_codec
 
     array = zarr.create_array(
         zarr.storage.MemoryStore(), shape=chunks, chunks=chunks, dtype="int8",
@@ -231,7 +234,7 @@ def task_evaluate_engine(n: int) -> dict:
     (one thread, no store), then the engine (store, threads): seconds each."""
     import numba
 
-    from sgpgrid.workspace.chunking import default_chunks
+    from sgpgrid.store.chunking import default_chunks
 
     warm = _warm_up()
     mech, grid = Mechanism.paper(), grid_of("table2", n)

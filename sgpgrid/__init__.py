@@ -31,21 +31,12 @@ from sgpgrid.errors import (
 )
 from sgpgrid.model import Mechanism, aspect
 from sgpgrid.planning import Plan, Validity, assembly_modes, plan, plan_assembly_change
-from sgpgrid.workspace import (
-    ComponentTable,
-    Execution,
-    Grid,
-    Workspace,
-    build_workspace,
-    clearance,
-    evaluate,
-    evaluate_box,
-    label,
-    label_array,
-    label_store,
-    label_workspace,
-    open_workspace,
-)
+from sgpgrid.stages.clearance import clearance
+from sgpgrid.stages.evaluate import evaluate, evaluate_box
+from sgpgrid.stages.label import label, label_array, label_store, label_workspace
+from sgpgrid.stages.pipeline import build_workspace
+from sgpgrid.store import Execution
+from sgpgrid.workspace import ComponentTable, Grid, Workspace, open_workspace
 
 __all__ = [
     "AdaptiveVolume",

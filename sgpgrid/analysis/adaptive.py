@@ -73,7 +73,8 @@ import numpy as np
 from sgpgrid.analysis._kernels import adaptive as _k
 from sgpgrid.model import Mechanism
 from sgpgrid.model._kernels.kinematics import anchor_offsets, rotated_anchors, rotation
-from sgpgrid.workspace import Execution, Grid
+from sgpgrid.store import Execution
+from sgpgrid.workspace import Grid
 
 REGIONS = ("cells", "box")
 _BATCH = 1 << 16  # parents per batch: 512 Ki children, 25 MB of poses

@@ -11,12 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sgpgrid.workspace import Execution, Workspace
-from sgpgrid.workspace.blocks import read_block
-from sgpgrid.workspace.evaluation import chunk_counts
-from sgpgrid.workspace.evaluation import occupied as occupied_chunks_of
-from sgpgrid.workspace.positions import project_chunk, read_projection
-from sgpgrid.workspace.task import ChunkTask
+from sgpgrid.stages.label.projection import project_chunk, read_projection
+from sgpgrid.store import Execution
+from sgpgrid.store.blocks import read_block
+from sgpgrid.store.occupancy import chunk_counts
+from sgpgrid.store.occupancy import occupied as occupied_chunks_of
+from sgpgrid.store.task import ChunkTask
+from sgpgrid.workspace import Workspace
 
 
 @dataclass(frozen=True)

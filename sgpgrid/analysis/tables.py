@@ -16,7 +16,9 @@ import numpy as np
 from sgpgrid import paper
 from sgpgrid.analysis.projection import position_masks
 from sgpgrid.model import Mechanism
-from sgpgrid.workspace import Execution, Grid, Workspace, build_workspace
+from sgpgrid.stages.pipeline import build_workspace
+from sgpgrid.store import Execution
+from sgpgrid.workspace import Grid, Workspace
 
 
 @dataclass(frozen=True)

@@ -171,11 +171,11 @@ def main(argv=None) -> int:
 def _dispatch(args) -> int:
     from sgpgrid.app import runner
     from sgpgrid.app.config import load_config
+    from sgpgrid.store.lock import waiting
     from sgpgrid.workspace import open_workspace
-    from sgpgrid.workspace.lock import waiting
 
     if args.command == "info":
-        from sgpgrid.workspace.integrity import verify
+        from sgpgrid.stages.verify import verify
 
         workspace = open_workspace(args.store)
         print(workspace)
@@ -200,7 +200,9 @@ def _dispatch(args) -> int:
 def _write_command(args, options) -> int:
     from sgpgrid.app import runner
     from sgpgrid.app.config import load_config
-    from sgpgrid.workspace import clearance, label_workspace, open_workspace
+    from sgpgrid.stages.clearance import clearance
+    from sgpgrid.stages.label import label_workspace
+    from sgpgrid.workspace import open_workspace
 
     if args.command in ("label", "clearance") and args.target.is_dir():
         workspace = open_workspace(args.target)
@@ -232,8 +234,8 @@ def _write_command(args, options) -> int:
 
 def _verify(args) -> int:
     """``sgpgrid verify``: exit 0 if intact, 1 if damaged (after repairing, with --repair)."""
+    from sgpgrid.stages.verify import repair, verify
     from sgpgrid.workspace import open_workspace
-    from sgpgrid.workspace.integrity import repair, verify
 
     workspace = open_workspace(args.store)
     found = verify(

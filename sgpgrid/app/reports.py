@@ -12,8 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from sgpgrid.analysis import PositionMasks, bounded_volume_of, grid_summary, position_masks
-from sgpgrid.workspace import Execution, Workspace, writer_lock
-from sgpgrid.workspace.positions import read_projection, write_projection
+from sgpgrid.stages.label.projection import read_projection, write_projection
+from sgpgrid.store import Execution, writer_lock
+from sgpgrid.workspace import Workspace
 
 
 def volume_report(workspace: Workspace, output: Path, execution: Execution) -> list:

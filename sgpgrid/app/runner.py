@@ -15,15 +15,11 @@ import numpy as np
 from sgpgrid.app.config import AssemblyConfig, Config, PlanConfig
 from sgpgrid.errors import ConfigError, StoreError
 from sgpgrid.planning.checks import checked_pose
-from sgpgrid.workspace import (
-    Execution,
-    Workspace,
-    build_workspace,
-    clearance,
-    label_workspace,
-    open_workspace,
-    writer_lock,
-)
+from sgpgrid.stages.clearance import clearance
+from sgpgrid.stages.label import label_workspace
+from sgpgrid.stages.pipeline import build_workspace
+from sgpgrid.store import Execution, writer_lock
+from sgpgrid.workspace import Workspace, open_workspace
 
 
 @dataclass
@@ -180,7 +176,7 @@ STAGE_FUNCTIONS = {
 def repair_damage(store: Path, *, log=print) -> list[str]:
     """Find damage in an existing store (records and chunk presence, no chunk read) and mark
     it for recomputation; the lines logged. Nothing happens if there is no store yet."""
-    from sgpgrid.workspace.integrity import repair, verify
+    from sgpgrid.stages.verify import repair, verify
 
     if not (Path(store) / "zarr.json").exists():
         return []

@@ -13,10 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from sgpgrid.errors import StageMissingError, StoreDamagedError
-from sgpgrid.workspace import Execution, Workspace
-from sgpgrid.workspace.blocks import read_block
-from sgpgrid.workspace.chunking import chunk_slices
-from sgpgrid.workspace.task import ChunkTask
+from sgpgrid.store import Execution
+from sgpgrid.store.blocks import read_block
+from sgpgrid.store.chunking import chunk_slices
+from sgpgrid.store.task import ChunkTask
+from sgpgrid.workspace import Workspace
 
 
 @dataclass(frozen=True, eq=False)

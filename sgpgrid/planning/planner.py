@@ -27,8 +27,9 @@ from sgpgrid.planning.result import Plan
 from sgpgrid.planning.roadmap import Roadmap
 from sgpgrid.planning.smoothing import smooth
 from sgpgrid.planning.validity import DEFAULT_CLEARANCE_WEIGHT, Validity
-from sgpgrid.workspace import Execution, Workspace, writer_lock
-from sgpgrid.workspace.codecs import RECORD_CONFIG, record_codec
+from sgpgrid.store import Execution, writer_lock
+from sgpgrid.store.codecs import RECORD_CONFIG, record_codec
+from sgpgrid.workspace import Workspace
 
 FIRST_BATCH = 32
 MAX_BATCH = 4096

@@ -18,7 +18,8 @@ import numpy as np
 from sgpgrid.errors import InvalidPoseError
 from sgpgrid.planning._kernels import motion as _k
 from sgpgrid.planning.component import ComponentCells, load_component
-from sgpgrid.workspace import Execution, Workspace
+from sgpgrid.store import Execution
+from sgpgrid.workspace import Workspace
 
 DEFAULT_CLEARANCE_WEIGHT = 2.0
 DEFAULT_SAMPLES_PER_CELL = 10

@@ -18,8 +18,10 @@ import yaml
 from helpers import table2_config
 
 from sgpgrid.errors import StoreLockedError
-from sgpgrid.workspace import evaluate_box, open_workspace, writer_lock
-from sgpgrid.workspace.integrity import verify
+from sgpgrid.stages.evaluate import evaluate_box
+from sgpgrid.stages.verify import verify
+from sgpgrid.store import writer_lock
+from sgpgrid.workspace import open_workspace
 
 # Each child imports sgpgrid first, then sleeps until the common start time, so that both
 # reach the store at the same instant (import time would otherwise decide the race).
@@ -120,7 +122,7 @@ def test_label_racing_a_run_leaves_a_correct_labelling(tmp_path):
 
 _HOLD = """
 import sys, time
-from sgpgrid.workspace import writer_lock
+from sgpgrid.store import writer_lock
 with writer_lock(sys.argv[1]):
     print("held", flush=True)
     time.sleep(float(sys.argv[2]))

@@ -5,12 +5,13 @@ import pytest
 
 import sgpgrid
 from sgpgrid import paper
-from sgpgrid.workspace import build_workspace, clearance
+from sgpgrid.stages.clearance import clearance
+from sgpgrid.stages.pipeline import build_workspace
 
 
 def store_with_state(path, state: np.ndarray, chunks, mechanism=None, grid=None):
     """A workspace whose state is ``state`` (as if evaluated), ready for labelling."""
-    from sgpgrid.workspace.evaluation import COUNT_FIELDS
+    from sgpgrid.store.occupancy import COUNT_FIELDS
 
     mechanism = mechanism or sgpgrid.Mechanism.paper()
     ws = sgpgrid.Workspace.create(path, mechanism, grid, chunks)

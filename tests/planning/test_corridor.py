@@ -7,7 +7,7 @@ from conftest import store_with_state
 import sgpgrid
 from sgpgrid.planning import Validity, plan
 from sgpgrid.planning._kernels.lattice import lattice_path
-from sgpgrid.workspace import clearance
+from sgpgrid.stages.clearance import clearance
 
 # the 21^6 grid (or a Dask cluster): pointless without the JIT, so not in `make coverage`
 pytestmark = pytest.mark.slow

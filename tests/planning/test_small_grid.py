@@ -9,7 +9,8 @@ import sgpgrid
 from sgpgrid import paper
 from sgpgrid.planning import Roadmap, Validity, plan, smooth
 from sgpgrid.planning.smoothing import path_valid
-from sgpgrid.workspace import build_workspace, clearance
+from sgpgrid.stages.clearance import clearance
+from sgpgrid.stages.pipeline import build_workspace
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 import sgpgrid
-from sgpgrid.workspace import AXES, Grid, Workspace, clearance, evaluate, open_workspace
+from sgpgrid.stages.clearance import clearance
+from sgpgrid.stages.evaluate import evaluate
+from sgpgrid.workspace import AXES, Grid, Workspace, open_workspace
 
 xr = pytest.importorskip("xarray")
 

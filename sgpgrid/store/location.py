@@ -1,0 +1,39 @@
+"""Where a store lives: a directory, a URL, or any Zarr store, as one Zarr store object."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from zarr.abc.store import Store
+from zarr.storage import LocalStore
+
+from sgpgrid.errors import StoreError
+from sgpgrid.store import keyvalue
+
+
+def as_store(target) -> tuple[Store, Path | None]:
+    """A Zarr store for ``target``, and its local path if any.
+
+    ``target`` is a directory path, a Zarr store, or a URL that Zarr and fsspec open
+    (``file://...`` is a local directory; ``memory://...``, ``s3://...`` and the others go
+    through ``zarr.storage.FsspecStore``, which needs the file system's fsspec package).
+    """
+    if isinstance(target, Store):
+        return target, Path(target.root) if isinstance(target, LocalStore) else None
+    text = str(target)
+    if "://" in text and not text.startswith("file://"):
+        from zarr.storage import FsspecStore
+
+        try:
+            return FsspecStore.from_url(text), None
+        except (ImportError, ValueError, OSError) as exc:
+            raise StoreError(f"cannot open the store URL {text[:120]}: {exc}") from None
+    path = Path(text.removeprefix("file://"))
+    return LocalStore(path), path
+
+
+def store_exists(store: Store, path: Path | None, *, group_only: bool = False) -> bool:
+    """Whether anything (or, with ``group_only``, a group's ``zarr.json``) is at the store."""
+    if path is not None:
+        return (path / "zarr.json").exists() if group_only else path.exists()
+    return keyvalue.get_bytes(store, "zarr.json") is not None
