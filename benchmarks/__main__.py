@@ -8,8 +8,6 @@ the paper's figure and time with the ratio. Tables: see :data:`TABLES`. ``--max-
 from __future__ import annotations
 
 import argparse
-import csv
-import datetime
 import json
 import shutil
 import subprocess
@@ -17,47 +15,17 @@ import sys
 import tempfile
 from pathlib import Path
 
-from benchmarks.measure import machine, run_task
+from benchmarks import bench_scale
+from benchmarks.common import RESULTS, ROOT, run_task, write_table
+from benchmarks.common import fmt_seconds as _fmt
 from sgpgrid import paper
 
-RESULTS = Path(__file__).resolve().parent / "results"
-DOCS = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
+DOCS = ROOT / "docs" / "benchmarks.md"
+NOTES = ROOT / "benchmarks" / "notes.md"  # hand-written, kept across runs
 TABLES = (
     "evaluate", "engine", "label", "table1", "table2", "cluster", "estimate", "pathgrid",
-    "adaptive", "plan", "clearance", "dk", "assembly", "integrity",
+    "adaptive", "plan", "clearance", "dk", "assembly", "integrity", "read",
 )  # fmt: skip
-
-
-def write_table(name: str, title: str, header: list[str], rows: list[list], notes: str = ""):
-    """Write results/NAME.md and results/NAME.csv and print the markdown."""
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RESULTS / f"{name}.csv", "w", newline="") as f:
-        csv.writer(f).writerows([header, *rows])
-    stamp = datetime.date.today().isoformat()
-    lines = [
-        f"## {title}",
-        "",
-        f"Measured {stamp} on {machine()}.",
-        "",
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-    ]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    if notes:
-        lines += ["", notes]
-    text = "\n".join(lines) + "\n"
-    (RESULTS / f"{name}.md").write_text(text)
-    print(text)
-
-
-def _fmt(seconds) -> str:
-    if seconds is None:
-        return "-"
-    if seconds >= 3600:
-        return f"{seconds / 3600:.1f} h"
-    if seconds >= 60:
-        return f"{seconds / 60:.1f} min"
-    return f"{seconds:.3g} s"
 
 
 def bench_evaluate(args):
@@ -415,27 +383,14 @@ def bench_integrity(args):
 
 
 def _script(name: str, *arguments: str) -> None:
-    """Run ``benchmarks/bench_NAME.py`` (it writes its own tables under results/)."""
-    script = Path(__file__).resolve().parent / f"bench_{name}.py"
-    subprocess.run([sys.executable, str(script), *arguments], check=True)
+    """Run ``python -m benchmarks.bench_NAME`` (it writes its own tables under results/)."""
+    command = [sys.executable, "-m", f"benchmarks.bench_{name}", *arguments]
+    subprocess.run(command, check=True, cwd=ROOT)
 
 
-def bench_engine(args):
-    from benchmarks import bench_scale
-
-    bench_scale.bench_engine(args, write_table, _fmt, RESULTS)
-
-
-def bench_cluster(args):
-    from benchmarks import bench_scale
-
-    bench_scale.bench_cluster(args, write_table, _fmt, RESULTS)
-
-
-def bench_estimate(args):
-    from benchmarks import bench_scale
-
-    bench_scale.bench_estimate(args, write_table, _fmt, RESULTS)
+bench_engine = bench_scale.bench_engine
+bench_cluster = bench_scale.bench_cluster
+bench_estimate = bench_scale.bench_estimate
 
 
 def bench_adaptive(args):
@@ -457,7 +412,11 @@ def bench_dk(args):
 
 
 def bench_assembly(args):
-    subprocess.run([sys.executable, "-m", "benchmarks.bench_assembly"], check=True)
+    _script("assembly")
+
+
+def bench_read(args):
+    _script("read")
 
 
 def main(argv=None) -> int:
@@ -501,6 +460,8 @@ def assemble_docs() -> None:
         figure = RESULTS / f"{name}.png"
         if figure.exists():
             parts += [f"![{name}](../benchmarks/results/{name}.png)", ""]
+    if NOTES.exists():
+        parts += [NOTES.read_text().rstrip(), ""]
     DOCS.parent.mkdir(parents=True, exist_ok=True)
     DOCS.write_text("\n".join(parts) + "\n")
 

@@ -1,6 +1,6 @@
 """Adaptive refinement of boundary cells against the uniform grids of the paper's Table 1.
 
-Run as ``python benchmarks/bench_adaptive.py``. Prints a markdown table and writes it to
+Run as ``python -m benchmarks.bench_adaptive``. Prints a markdown table and writes it to
 ``benchmarks/results/adaptive.md`` and ``adaptive.csv``:
 
 * base n = 51 on the paper's box, depths 0..8 (a region stops after a depth over 60 s), for
@@ -14,20 +14,14 @@ Run as ``python benchmarks/bench_adaptive.py``. Prints a markdown table and writ
 from __future__ import annotations
 
 import csv
-import datetime
-import os
-import platform
 import resource
 import sys
 import time
-from pathlib import Path
 
-import numba
-import numpy as np
+from benchmarks.common import RESULTS, markdown_table, measured_line, write_result
+from sgpgrid import Grid, Mechanism, adaptive_volume, paper
+from sgpgrid.stages.evaluate import evaluate_box
 
-from sgpgrid import Grid, Mechanism, adaptive_volume, evaluate_box, paper
-
-RESULTS = Path(__file__).resolve().parent / "results"
 BASE_N = 51
 DEPTHS = range(9)
 STOP_AFTER = 60.0  # seconds: no deeper run once a depth took longer
@@ -40,21 +34,6 @@ JIANG_GOSSELIN = paper.JIANG_GOSSELIN
 LARGE_BOUNDS = ((-3.6, 3.6), (-3.6, 3.6), (-1.0, 3.0))
 LARGE_N = (61, 61, 101)
 CHECK_DEPTH = 6
-
-
-def machine() -> str:
-    cpu = next(
-        (
-            line.split(":", 1)[1].strip()
-            for line in Path("/proc/cpuinfo").read_text().splitlines()
-            if line.startswith("model name")
-        ),
-        platform.processor() or "unknown CPU",
-    )
-    return (
-        f"{cpu}, {os.cpu_count()} cores, {numba.config.NUMBA_NUM_THREADS} Numba threads; "
-        f"Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}"
-    )
 
 
 def sig(value: float, digits: int = 5) -> str:
@@ -133,7 +112,7 @@ def main() -> int:
     lines = [
         "## Adaptive refinement of boundary cells (fixed orientation 0, positive aspect)",
         "",
-        f"Measured {datetime.date.today().isoformat()} on {machine()}.",
+        measured_line(),
         "",
         "Paper's box x, y in [-3, 3], z in [0, 2] unless stated. `cells`: the union of the base "
         "cells (half a cell beyond the bounds, the paper's convention); `box`: exactly the "
@@ -141,9 +120,7 @@ def main() -> int:
         "cell]; error bound = its width. Evaluations: `Mechanism.state`-identical state "
         "evaluations (cell centres and neighbour centres).",
         "",
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *("| " + " | ".join(str(c) for c in row) + " |" for row in rows),
+        *markdown_table(header, rows),
         "",
         "| reference | positive cells | nodes in the leg limits | seconds | volume |",
         "|---|---|---|---|---|",
@@ -158,9 +135,8 @@ def main() -> int:
         f"Peak RSS of the whole run: {peak:.0f} MB. A region stops after the first depth "
         f"over {STOP_AFTER:.0f} s.",
     ]
-    text = "\n".join(lines) + "\n"
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "adaptive.md").write_text(text)
+    print()
+    write_result("adaptive", "\n".join(lines) + "\n")
     with open(RESULTS / "adaptive.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(
@@ -168,8 +144,6 @@ def main() -> int:
              "lower", "upper", "error_bound", "boundary_cells", "positive_cells"]
         )  # fmt: skip
         writer.writerows(records)
-    print()
-    print(text)
     return 0
 
 

@@ -1,10 +1,11 @@
 """The paper's assembly-mode change px1 -> px2 (section 5.4) against the paper and OMPL.
 
-Run as ``python benchmarks/bench_assembly.py [STORE]`` (default: a temporary 21^6 Eq. 17
+Run as ``python -m benchmarks.bench_assembly [STORE]`` (default: a temporary 21^6 Eq. 17
 workspace, built first). Writes ``benchmarks/results/assembly.md`` and ``assembly.csv``:
 
 * sgpgrid's ``plan_assembly_change`` for seeds 0-4: first-path time, and over a 10 s budget
-  the time at which the best cost was first reached within 1 %, beside the paper's 5.220 s and
+  the time at which the best objective value was first reached within 1 %, beside the
+  paper's 5.220 s and
   30.470 s; every path re-checked with the plain-numpy state rule (negative throughout) and
   its legs at both ends compared;
 * OMPL's planners through :mod:`sgpgrid.planning.ompl` on the same query (px1 to the nearest
@@ -14,7 +15,6 @@ workspace, built first). Writes ``benchmarks/results/assembly.md`` and ``assembl
 
 from __future__ import annotations
 
-import datetime
 import os
 import sys
 import tempfile
@@ -23,17 +23,20 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.measure import machine
-from sgpgrid import Grid, Mechanism, paper
-from sgpgrid.planning import plan_assembly_change
-from sgpgrid.planning.assembly import _nearest_node, assembly_modes
-from sgpgrid.planning.planner import component_validity
-from sgpgrid.stages.clearance import clearance
-from sgpgrid.stages.pipeline import build_workspace
-from sgpgrid.store import Execution
-from sgpgrid.workspace import open_workspace
+from benchmarks.common import RESULTS, measured_line, write_result
+from sgpgrid import (
+    Grid,
+    Mechanism,
+    Validity,
+    assembly_modes,
+    build_workspace,
+    open_workspace,
+    paper,
+    plan_assembly_change,
+)
+from sgpgrid.errors import NoPathFoundError
+from sgpgrid.planning.assembly import _nearest_node
 
-RESULTS = Path(__file__).resolve().parent / "results"
 SEEDS = range(5)
 BUDGET = 10.0
 OMPL_PLANNERS = ("RRTConnect", "PRM", "PRMstar", "BITstar")
@@ -48,9 +51,9 @@ def workspace(store):
         Mechanism.paper(),
         Grid(lower, upper, paper.PATH_N),
         path,
-        execution=Execution(progress=False),
+        stages=("evaluate", "label", "clearance"),
+        progress=False,
     )
-    clearance(ws, progress=False)
     return ws
 
 
@@ -65,21 +68,22 @@ def reference_negative(ws, path) -> bool:
 
 def ours(ws) -> list[dict]:
     rows = []
-    plan_assembly_change(ws, paper.PX1, seed=99, time_limit=0)  # warm-up (compile, load)
-    for seed in SEEDS:
-        first = plan_assembly_change(ws, paper.PX1, seed=seed, time_limit=0, reuse=False)
-        full = plan_assembly_change(ws, paper.PX1, seed=seed, time_limit=BUDGET, reuse=False)
-        best = full.cost
-        reached = next(s for s, _, c in full.history if c <= best * 1.01)
+    options = {"progress": False}
+    plan_assembly_change(ws, paper.PX1, seed=99, time_limit=0, **options)  # warm-up
+    for seed in SEEDS:  # each call: a new planner, an empty roadmap
+        first = plan_assembly_change(ws, paper.PX1, seed=seed, time_limit=0, **options)
+        full = plan_assembly_change(ws, paper.PX1, seed=seed, time_limit=BUDGET, **options)
+        best = full.objective_value
+        reached = next(s for s, _, value in full.history if value <= best * 1.01)
         rows.append(
             {
                 "seed": seed,
                 "first": first.first_path_seconds,
                 "reached": reached,
-                "cost_first": first.cost,
-                "cost_best": best,
+                "value_first": first.objective_value,
+                "value_best": best,
                 "vias": len(full.waypoints) - 2,
-                "iterations": full.iterations,
+                "samples": full.samples,
                 "smoothed": full.smoothed,
                 "legs": float(np.abs(full.legs[0] - full.legs[-1]).max()),
                 "negative": reference_negative(ws, first.path)
@@ -93,7 +97,7 @@ def ompl_runs(ws) -> dict:
     from sgpgrid.planning import ompl as so
 
     home = ws.component_of(paper.PX1)
-    validity = component_validity(ws, home)
+    validity = Validity(ws, home, progress=False)
     target = next(m for m in assembly_modes(ws, paper.PX1) if m.reachable).pose
     goal = _nearest_node(validity, target)
     results = {}
@@ -103,8 +107,12 @@ def ompl_runs(ws) -> dict:
             setup = so.setup_for(
                 validity, planner=name, seed=seed, cost_threshold=so.FIRST_SOLUTION
             )
-            r = so.solve(setup, np.array(paper.PX1), goal, BUDGET)
-            runs.append(r["first_solution_seconds"] if r["exact"] else None)
+            try:
+                r = so.solve(setup, np.array(paper.PX1), goal, time_limit=BUDGET)
+            except NoPathFoundError:  # no exact solution within the budget
+                runs.append(None)
+            else:
+                runs.append(r.first_path_seconds)
         results[name] = runs
     return results
 
@@ -115,9 +123,10 @@ def table(rows, omplr) -> list[str]:
     lines = [
         "## Assembly-mode change px1 -> px2 (paper section 5.4) on the 21^6 Eq. 17 grid",
         "",
-        f"Measured {datetime.date.today().isoformat()} on {machine()}.",
+        measured_line(),
         "",
-        "| seed | first path | best cost reached (within 1 %) | first cost | best cost | "
+        "| seed | first path | best objective value reached (within 1 %) | first value | "
+        "best value | "
         "via points | samples | smoothed | legs at both ends differ by | "
         "negative throughout (dense re-check) |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -125,8 +134,8 @@ def table(rows, omplr) -> list[str]:
     for r in rows:
         lines.append(
             f"| {r['seed']} | {r['first'] * 1e3:.1f} ms | {r['reached']:.3g} s | "
-            f"{r['cost_first']:.2f} | "
-            f"{r['cost_best']:.2f} | {r['vias']} | {r['iterations']} | {r['smoothed']} | "
+            f"{r['value_first']:.2f} | "
+            f"{r['value_best']:.2f} | {r['vias']} | {r['samples']} | {r['smoothed']} | "
             f"{r['legs']:.1e} | {r['negative']} |"
         )
     lines += [
@@ -134,7 +143,8 @@ def table(rows, omplr) -> list[str]:
         f"Median first path {first * 1e3:.1f} ms against the paper's "
         f"{paper.ASSEMBLY_FIRST_PATH_SECONDS} s "
         f"({paper.ASSEMBLY_FIRST_PATH_SECONDS / first:.0f}x); "
-        f"best cost reached after a median {reached:.3g} s against the paper's "
+        f'best objective value (`"clearance"`) reached after a median {reached:.3g} s '
+        f"against the paper's "
         f"{paper.ASSEMBLY_CONVERGED_SECONDS} s to convergence.",
         "",
         "| OMPL planner (same checks) | solved within 10 s | median first solution |",
@@ -157,13 +167,11 @@ def main(argv) -> int:
         "\n".join(table(rows, omplr))
         + f"\n\nScript run time {time.perf_counter() - start:.0f} s.\n"
     )
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "assembly.md").write_text(text)
+    write_result("assembly", text)
     with open(RESULTS / "assembly.csv", "w") as f:
         f.write(",".join(rows[0]) + "\n")
         for r in rows:
             f.write(",".join(str(v) for v in r.values()) + "\n")
-    print(text)
     return 0
 
 

@@ -1,11 +1,11 @@
 """Clearance benchmark: the out-of-core exact EDT stage against scipy's in-memory EDT.
 
-Run as ``python benchmarks/bench_clearance.py [--max-n 21]`` (about 7 min) or with the other
+Run as ``python -m benchmarks.bench_clearance [--max-n 21]`` (about 7 min) or with the other
 tables, ``python -m benchmarks --tables plan,clearance``. Prints a markdown table and writes
 ``benchmarks/results/clearance.md`` and ``clearance.csv``. Measured, each in a fresh process
 (peak RSS from ``wait4``):
 
-* the ``clearance`` stage (``sgpgrid.workspace.clearance``) on the Eq. 17 grids n = 21 and
+* the ``clearance`` stage (``sgpgrid.clearance``) on the Eq. 17 grids n = 21 and
   41, after a warm-up on a 5^6 grid in the same process (Numba cache load, reported apart);
   the stores are evaluated and labelled by another process first;
 * ``scipy.ndimage.distance_transform_edt`` on the same 21^6 masks, one process per aspect
@@ -26,18 +26,17 @@ from pathlib import Path
 
 import numpy as np
 
-if __package__ in (None, ""):  # run as a script: make `benchmarks` importable
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from benchmarks.__main__ import write_table  # noqa: E402
-from benchmarks.bench_plan import (  # noqa: E402
+from benchmarks.common import (
     library_note,
     library_state,
     load_note,
-    run_child,
-    store_mb,
+    run_task,
+    store_bytes,
     task_main,
+    tasks_of,
+    write_table,
 )
+from benchmarks.plan_tasks import build
 
 MODULE = "benchmarks.bench_clearance"
 SIZES = (21, 41)
@@ -49,9 +48,7 @@ ASPECTS = {1: "positive", -1: "negative"}
 # -- child tasks ---------------------------------------------------------------------------------
 def task_clearance(store: str) -> dict:
     """The clearance stage on ``store``, after the same stage on a tiny grid (warm-up)."""
-    from benchmarks.bench_plan import build
-    from sgpgrid.stages.clearance import clearance
-    from sgpgrid.workspace import open_workspace
+    from sgpgrid import clearance, open_workspace
 
     with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
         warm = build(str(Path(tmp) / "w.zarr"), 5)["clearance_seconds"]
@@ -67,7 +64,7 @@ def task_clearance(store: str) -> dict:
         "max": record["max"],
         "cells": ws.grid.size,
         "chunks": len(ws.all_chunks()),
-        "clearance_mb": store_mb(Path(store) / "clearance"),
+        "clearance_mb": store_bytes(Path(store) / "clearance") / 1e6,
     }
 
 
@@ -75,7 +72,7 @@ def task_scipy(store: str, aspect: int) -> dict:
     """scipy's EDT of one aspect's padded mask; then compare with the stage's clearance."""
     import scipy.ndimage as ndi
 
-    from sgpgrid.workspace import open_workspace
+    from sgpgrid import open_workspace
 
     ws = open_workspace(store)
     state = ws.state[...]
@@ -86,7 +83,7 @@ def task_scipy(store: str, aspect: int) -> dict:
     cells = state == aspect
     theirs = inner[cells].astype(np.float32)
     del distance, inner
-    ours = ws.group["clearance"][...]
+    ours = ws.clearance[...]
     mine = ours[cells]
     differ = int(np.count_nonzero(theirs != mine))
     return {
@@ -100,7 +97,7 @@ def task_scipy(store: str, aspect: int) -> dict:
     }
 
 
-TASKS = {"clearance": task_clearance, "scipy": task_scipy}
+TASKS = tasks_of(globals())
 
 
 # -- the parent --------------------------------------------------------------------------------
@@ -118,7 +115,7 @@ def measure(tmp: Path, sizes) -> tuple[dict, dict]:
     def child(key, module, task, task_args):
         loads[key] = os.getloadavg()
         print(f"[bench_clearance] {key} ({load_note()})", file=sys.stderr, flush=True)
-        out[key] = run_child(module, task, task_args)
+        out[key] = run_task(task, task_args, module=module)
 
     for n in sizes:
         store = str(tmp / f"eq17_{n}.zarr")

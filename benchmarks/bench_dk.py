@@ -1,6 +1,6 @@
 """Direct kinematics (DK) of the paper's 3-3 platform on one core, against a scipy multi-start.
 
-Run as ``python benchmarks/bench_dk.py [--n 20000] [--n-scipy 200] [--starts 50]``. Prints a
+Run as ``python -m benchmarks.bench_dk [--n 20000] [--n-scipy 200] [--starts 50]``. Prints a
 markdown table and writes it to ``benchmarks/results/dk.md`` and ``dk.csv``:
 
 * throughput of ``direct_kinematics`` (Nanua, Waldron & Murthy 1990; Innocenti &
@@ -18,27 +18,22 @@ markdown table and writes it to ``benchmarks/results/dk.md`` and ``dk.csv``:
 from __future__ import annotations
 
 import argparse
-import csv
-import datetime
 import os
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from benchmarks.bench_adaptive import machine  # the machine line of the adaptive table
+from benchmarks.common import ROOT, write_table
 
-RESULTS = Path(__file__).resolve().parent / "results"
 SAME_POSE = 1e-6  # two poses closer than this (max norm, angles mod 2 pi) are one solution
 SOLVED = 1e-9  # a multi-start result is a solution if every leg is within this
 # a fresh process, empty cache: the true compile time of the kernels one DK call needs
 COMPILE_CODE = """
 import time
-from benchmarks.bench_adaptive import machine  # the same machine line as the adaptive table
 from sgpgrid import Mechanism, paper
 m = Mechanism.paper()
 legs = m.ik(paper.PX1)
@@ -67,7 +62,7 @@ def compile_seconds() -> float:
     with tempfile.TemporaryDirectory(prefix="sgpgrid-dk-cache-") as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache, "NUMBA_NUM_THREADS": "1"}
         command = [sys.executable, "-c", COMPILE_CODE]
-        out = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+        out = subprocess.run(command, env=env, capture_output=True, text=True, check=True, cwd=ROOT)
     return float(out.stdout.strip().splitlines()[-1])
 
 
@@ -185,28 +180,6 @@ def table(args, dk: dict, sp: dict, cold: float) -> list[list]:
     ]  # fmt: skip
 
 
-def write(rows: list[list], notes: str) -> str:
-    """results/dk.md and dk.csv, in the format of benchmarks/__main__.py's write_table."""
-    header = ["quantity", "value"]
-    lines = [
-        "## Direct kinematics of the paper's 3-3 platform, one core, against scipy",
-        "",
-        f"Measured {datetime.date.today().isoformat()} on {machine()}.",
-        "",
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *("| " + " | ".join(str(c) for c in row) + " |" for row in rows),
-        "",
-        notes,
-    ]
-    text = "\n".join(lines) + "\n"
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "dk.md").write_text(text)
-    with open(RESULTS / "dk.csv", "w", newline="") as f:
-        csv.writer(f).writerows([header, *rows])
-    return text
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=20000, help="leg vectors for the throughput")
@@ -231,7 +204,13 @@ def main(argv=None) -> int:
         "`least_squares(method='lm')` with the analytic Jacobian, plain numpy residuals, "
         "starts uniform in x, y in [-1.5, 1.5], z in [0.05, 2], all angles."
     )
-    print(write(table(args, dk, sp, cold), notes))
+    write_table(
+        "dk",
+        "Direct kinematics of the paper's 3-3 platform, one core, against scipy",
+        ["quantity", "value"],
+        table(args, dk, sp, cold),
+        notes,
+    )
     return 0
 
 

@@ -1,6 +1,6 @@
 """Planning benchmark: sgpgrid's ``plan`` against the paper and OMPL's planners.
 
-Run as ``python benchmarks/bench_plan.py`` (about 20 min) or with the other tables,
+Run as ``python -m benchmarks.bench_plan`` (about 20 min) or with the other tables,
 ``python -m benchmarks --tables plan,clearance``. Options: ``--pairs`` (100 per aspect),
 ``--ompl-pairs`` (30: the first ones), ``--no-41``, ``--keep DIR`` (keep the stores and the raw
 figures, ``plan_raw.json``), ``--from-raw FILE`` (tabulate those again). Prints markdown and
@@ -10,14 +10,16 @@ warm-up queries that load every planning kernel (timed apart; the compile time w
 Numba cache is measured in a process of its own):
 
 1. The paper's p1 -> p2 on the Eq. 17 grid, n = 21: first path (``time_limit=0``, median of
-   seeds 0-4) and one 10 s run (seed 0: when its best cost was first reached within 1 %, the
-   final cost, via points), beside the paper's 0.004 s, 6.826 s, 158 iterations, 1 via point.
+   seeds 0-4) and one 10 s run (seed 0: when its best objective value was first reached
+   within 1 %, the final value, via points), beside the paper's 0.004 s, 6.826 s, 158
+   iterations, 1 via point.
 2. Random start/goal pairs at the centres of uniformly drawn cells of the largest positive
    and negative components (fixed seed, only ``Validity.is_valid`` ones): success rate,
-   median and 95th-percentile first-path time (``reuse=False``, seed = pair index) and the
-   cost at 0.1 s and 1 s budgets; then the first pairs through the OMPL adapter (PRM, PRMstar,
+   median and 95th-percentile first-path time (a new ``Planner`` per query, seed = pair
+   index) and the objective value at 0.1 s and 1 s budgets; then the first pairs through the
+   OMPL adapter (PRM, PRMstar,
    RRTConnect; LazyPRMstar is not in OMPL 2.0.1's bindings) with the same validity checker,
-   motion validator and cost: first solution (capped at 2 s) and the same budgets.
+   motion validator and objective: first solution (capped at 2 s) and the same budgets.
 3. The Eq. 17 grid at n = 41: build time (evaluate + label + clearance), p1 -> p2 first path
    and with a 1 s budget, and the peak RSS of the query process.
 
@@ -28,348 +30,31 @@ poses a valid motion (``Validity.is_valid_batch`` and ``motion_valid_batch``).
 from __future__ import annotations
 
 import argparse
-import csv
-import datetime
 import json
 import math
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
-import traceback
 from pathlib import Path
 
 import numpy as np
 
-if __package__ in (None, ""):  # run as a script: make `benchmarks` importable
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks import plan_tasks
+from benchmarks.common import (
+    library_note,
+    library_state,
+    load_note,
+    run_task,
+    task_main,
+    write_tables,
+)
+from benchmarks.plan_tasks import BUDGETS, LONG_BUDGET, OMPL_FIRST_CAP, PAIR_SEED
 
-from benchmarks.measure import machine, run_command  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "benchmarks" / "results"
 PAIRS = 100  # per aspect
 OMPL_PAIRS = 30  # per aspect, the first ones: all 100 would push the run far past 25 min
-PAIR_SEED = 20240  # + 1 for the positive aspect
 OMPL_PLANNERS = ("PRM", "PRMstar", "RRTConnect")
-BUDGETS = (0.1, 1.0)
-OMPL_FIRST_CAP = 2.0  # seconds: time limit of OMPL's first-solution runs
-SEEDS = range(5)
-LONG_BUDGET = 10.0
-
-
-# -- running a task in a fresh process ------------------------------------------------------------
-def run_child(module: str, task: str, args: dict, *, timeout=None, env=None) -> dict:
-    """``python -m MODULE --task TASK ARGS`` in a child (:func:`benchmarks.measure.run_command`)."""
-    command = [sys.executable, "-m", module, "--task", task, json.dumps(args)]
-    return run_command(command, timeout=timeout, env=env)
-
-
-def task_main(tasks: dict, argv) -> int:
-    """The child side of :func:`run_child`: run ``tasks[name](**args)``, print its JSON."""
-    name, args = argv[0], json.loads(argv[1])
-    print(json.dumps(tasks[name](**args), default=float))
-    return 0
-
-
-def write_tables(name: str, title: str, blocks, notes: str = "") -> str:
-    """results/NAME.md (write_table's format, one table per block) and NAME.csv; print it.
-
-    ``blocks``: (subtitle, header, rows); the CSV holds each block's header and rows, the
-    block's subtitle in a first column.
-    """
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    lines = [f"## {title}", "", f"Measured {datetime.date.today().isoformat()} on {machine()}."]
-    with open(RESULTS / f"{name}.csv", "w", newline="") as f:
-        writer = csv.writer(f)
-        for subtitle, header, rows in blocks:
-            writer.writerows([["table", *header], *([subtitle, *r] for r in rows)])
-            lines += ["", f"**{subtitle}**", ""] if subtitle else [""]
-            lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-            lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    if notes:
-        lines += ["", notes]
-    text = "\n".join(lines) + "\n"
-    (RESULTS / f"{name}.md").write_text(text)
-    print(text)
-    return text
-
-
-def load_note() -> str:
-    one, five, fifteen = os.getloadavg()
-    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} (1, 5, 15 min)"
-
-
-def library_state() -> str:
-    """The git commit of the working tree and any uncommitted change under sgpgrid/."""
-
-    def git(*args) -> str:
-        run = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True)
-        return run.stdout.rstrip("\n") if run.returncode == 0 else "?"
-
-    changed = git("status", "--porcelain", "--", "sgpgrid").splitlines()
-    files = ", ".join(line[3:] for line in changed)
-    return f"{git('rev-parse', '--short', 'HEAD')}" + (
-        f" with uncommitted changes to {files}" if changed else ", sgpgrid/ clean"
-    )
-
-
-def library_note(start: str, end: str) -> str:
-    """The library's version at the start and end of a run, and whether sgpgrid/ changed."""
-    if start == end:
-        return f"- Library: git {start}, the same at the start and the end of the run."
-    a, b = start.split(",")[0].split()[0], end.split(",")[0].split()[0]
-    same = "uncommitted" not in start + end and (
-        subprocess.run(["git", "diff", "--quiet", a, b, "--", "sgpgrid"], cwd=ROOT).returncode == 0
-    )
-    change = "sgpgrid/ identical in both" if same else "the library changed during the run"
-    return f"- Library: git {start} at the start, {end} at the end ({change})."
-
-
-# -- workspace and warm-up ------------------------------------------------------------------------
-def eq17_grid(n: int):
-    from sgpgrid import Grid, paper
-
-    lower, upper = zip(*paper.PATH_BOUNDS, strict=True)
-    return Grid(lower, upper, n)
-
-
-def build(store: str, n: int, with_clearance: bool = True) -> dict:
-    """Evaluate + label (+ clearance) the Eq. 17 grid into ``store``; the stage seconds."""
-    from sgpgrid import Mechanism
-    from sgpgrid.stages.clearance import clearance
-    from sgpgrid.stages.pipeline import build_workspace
-    from sgpgrid.store import Execution
-
-    start = time.perf_counter()
-    ws = build_workspace(Mechanism.paper(), eq17_grid(n), store, execution=Execution(None, False))
-    built = time.perf_counter()
-    if with_clearance:
-        clearance(ws, progress=False)
-    done = time.perf_counter()
-    return {"build_seconds": built - start, "clearance_seconds": done - built}
-
-
-def store_mb(path) -> float:
-    return sum(p.stat().st_size for p in Path(path).rglob("*") if p.is_file()) / 1e6
-
-
-def task_build(store: str, n: int, with_clearance: bool = True) -> dict:
-    """Build a store after building a tiny one (Numba cache load, timed apart)."""
-    with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
-        warm = build(str(Path(tmp) / "w.zarr"), 5, with_clearance)
-    result = build(store, n, with_clearance)
-    return {
-        **result,
-        "warm_up_seconds": warm["build_seconds"] + warm["clearance_seconds"],
-        "store_mb": store_mb(store),
-    }
-
-
-def warm_up(ws, aspect: int = 1) -> float:
-    """Load every planning kernel and the component of ``aspect``: a query in it (and p1 ->
-    p2), the lattice guide and the single-pose checks OMPL calls."""
-    from sgpgrid import paper
-    from sgpgrid.planning import Validity, plan
-    from sgpgrid.planning.guide import guide_waypoints
-
-    start = time.perf_counter()
-    plan(ws, paper.P1, paper.P2, seed=999, time_limit=0.05, reuse=False)
-    v = Validity(ws, ws.largest_component(aspect))
-    a, b = draw_pairs(v, 1, seed=999)[0]
-    plan(ws, a, b, seed=999, time_limit=0.05, reuse=False)
-    guide_waypoints(v, a, b)
-    v.cost(a, b), v.is_valid(a), v.motion_valid(a, b)
-    v.motion_valid_batch(np.array([a]), np.array([b]))
-    return time.perf_counter() - start
-
-
-def task_compile(store: str) -> dict:
-    """The warm-up in a process whose Numba cache directory is empty: compile time."""
-    from sgpgrid.workspace import open_workspace
-
-    return {"compile_seconds": warm_up(open_workspace(store))}
-
-
-def draw_pairs(v, count: int, seed: int) -> np.ndarray:
-    """``count`` (start, goal) pairs at the centres of uniformly drawn cells of ``v``'s
-    component, both ``v.is_valid``, start cell != goal cell; shape (count, 2, 6)."""
-    rng = np.random.default_rng(seed)
-    found = []
-    while len(found) < count:
-        positions = rng.integers(0, len(v.component), size=(4 * count, 2))
-        positions = positions[positions[:, 0] != positions[:, 1]]
-        poses = v.cell_poses(positions.ravel()).reshape(-1, 2, 6)
-        ok = v.is_valid_batch(poses.reshape(-1, 6)).reshape(-1, 2).all(axis=1)
-        found.extend(poses[ok])
-    return np.array(found[:count])
-
-
-def pairs_of(ws, aspect: int, count: int):
-    from sgpgrid.planning import Validity
-
-    v = Validity(ws, ws.largest_component(aspect))
-    return v, draw_pairs(v, count, PAIR_SEED + (aspect > 0))
-
-
-def path_problems(v, path, start, goal) -> str:
-    """'' if the path starts at start, ends at goal, and every pose and step is valid."""
-    from sgpgrid.planning.walk import segment_in_set
-
-    path = np.asarray(path, float)
-    if path.shape[0] < 2:
-        return "fewer than 2 poses"
-    problems = []
-    if not (np.allclose(path[0], start) and np.allclose(path[-1], goal)):
-        problems.append("end points differ from start/goal")
-    bad = int((~v.is_valid_batch(path)).sum())
-    if bad:
-        problems.append(f"{bad} of {len(path)} poses fail is_valid")
-    steps = np.flatnonzero(~v.motion_valid_batch(path[:-1], path[1:]))
-    if steps.size:
-        c = v.component
-        walk = sum(
-            not segment_in_set(v.to_index(path[k]), v.to_index(path[k + 1]), c.shape, c.cells)
-            for k in steps
-        )
-        problems.append(
-            f"{steps.size} of {len(path) - 1} steps between consecutive poses fail "
-            f"motion_valid (steps {', '.join(map(str, steps[:5]))}; {walk} of them because "
-            f"the cell walk crosses a cell outside the component)"
-        )
-    return "; ".join(problems)
-
-
-# -- 1. p1 -> p2 on 21^6 ------------------------------------------------------------------------
-def task_p1p2(store: str) -> dict:
-    from sgpgrid import paper
-    from sgpgrid.planning import Validity, plan
-    from sgpgrid.workspace import open_workspace
-
-    ws = open_workspace(store)
-    warm = warm_up(ws)
-    v = Validity(ws, ws.component_of(paper.P1))
-    first = []
-    for seed in SEEDS:
-        began = time.perf_counter()
-        p = plan(ws, paper.P1, paper.P2, seed=seed, time_limit=0, reuse=False)
-        first.append(_plan_record(p, time.perf_counter() - began, v, paper.P1, paper.P2))
-    began = time.perf_counter()
-    p = plan(ws, paper.P1, paper.P2, seed=0, time_limit=LONG_BUDGET, reuse=False)
-    long = _plan_record(p, time.perf_counter() - began, v, paper.P1, paper.P2)
-    best = min(c for _, _, c in p.history)
-    long["within_1pc"] = next((s, i) for s, i, c in p.history if c <= 1.01 * best)
-    long["history"] = p.history
-    return {"warm_up_seconds": warm, "first": first, "long": long}
-
-
-def _plan_record(p, wall: float, v, start, goal) -> dict:
-    return {
-        "wall": wall,
-        "first_path_seconds": p.first_path_seconds,
-        "seconds": p.seconds,
-        "iterations": p.iterations,
-        "first_path_iteration": p.first_path_iteration,
-        "best_iteration": p.best_iteration,
-        "cost": p.cost,
-        "length": p.length,
-        "via_points": int(p.waypoints.shape[0] - 2),
-        "smoothed": p.smoothed,
-        "problems": path_problems(v, p.path, start, goal),
-    }
-
-
-# -- 2. random pairs: sgpgrid and OMPL --------------------------------------------------
-def task_ours(store: str, aspect: int, count: int) -> dict:
-    """``plan`` on every pair at budgets 0 (first path), 0.1 s and 1 s."""
-    from sgpgrid.errors import PlanningError
-    from sgpgrid.planning import plan
-    from sgpgrid.workspace import open_workspace
-
-    ws = open_workspace(store)
-    warm = warm_up(ws, aspect)
-    v, pairs = pairs_of(ws, aspect, count)
-    records = []
-    for i, (a, b) in enumerate(pairs):
-        row = {}
-        for budget in (0.0, *BUDGETS):
-            began = time.perf_counter()
-            try:
-                p = plan(ws, a, b, seed=i, time_limit=budget, reuse=False)
-                row[str(budget)] = _plan_record(p, time.perf_counter() - began, v, a, b)
-            except PlanningError as error:
-                row[str(budget)] = {"error": f"{type(error).__name__}: {error}"}
-        records.append(row)
-    return {"warm_up_seconds": warm, "component_cells": len(v.component), "records": records}
-
-
-def task_ompl(store: str, aspect: int, count: int, planner: str) -> dict:
-    """The OMPL adapter on the first ``count`` pairs: first solution, then each budget."""
-    from sgpgrid.planning import ompl as so
-    from sgpgrid.workspace import open_workspace
-
-    ws = open_workspace(store)
-    warm = warm_up(ws, aspect)
-    v, pairs = pairs_of(ws, aspect, count)
-    began = time.perf_counter()
-    a, b = draw_pairs(v, 1, seed=999)[0]
-    so.solve(so.setup_for(v, planner=planner, seed=0), a, b, 0.1)
-    warm_ompl = time.perf_counter() - began
-    records, began = [], time.perf_counter()
-    for i, (a, b) in enumerate(pairs):
-        row = {}
-        runs = [("first", so.FIRST_SOLUTION, OMPL_FIRST_CAP)]
-        runs += [(str(t), None, t) for t in BUDGETS]
-        for key, threshold, limit in runs:
-            try:
-                setup = so.setup_for(v, planner=planner, seed=i, cost_threshold=threshold)
-                r = so.solve(setup, a, b, limit)
-                row[key] = {
-                    k: r[k] for k in ("solved", "exact", "seconds", "first_solution_seconds")
-                }
-                row[key]["cost"] = r["cost"] if r["exact"] else None
-                row[key]["problems"] = path_problems(v, r["path"], a, b) if r["exact"] else ""
-            except Exception as error:  # a failure to report, not to stop the benchmark
-                row[key] = {"error": f"{type(error).__name__}: {error}", "exact": False}
-                traceback.print_exc()
-        records.append(row)
-    return {
-        "warm_up_seconds": warm,
-        "ompl_warm_up_seconds": warm_ompl,
-        "queries_seconds": time.perf_counter() - began,
-        "records": records,
-    }
-
-
-# -- 3. the 41^6 grid ------------------------------------------------------------------------------
-def task_query(store: str, warm_store: str) -> dict:
-    """p1 -> p2 on a built store: first path, then a 1 s budget; the peak RSS before the
-    re-check. The warm-up runs on ``warm_store``, so the first query reads the component."""
-    import resource
-
-    from sgpgrid import paper
-    from sgpgrid.planning import Validity, plan
-    from sgpgrid.workspace import open_workspace
-
-    warm = warm_up(open_workspace(warm_store))
-    ws = open_workspace(store)
-    out, plans = {"warm_up_seconds": warm}, {}
-    for budget in (0.0, 1.0):
-        began = time.perf_counter()
-        plans[budget] = plan(ws, paper.P1, paper.P2, seed=0, time_limit=budget, reuse=False)
-        out[f"wall{budget}"] = time.perf_counter() - began
-    out["planning_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    v = Validity(ws, ws.component_of(paper.P1))  # a second copy of the component, for the check
-    out["component_cells"] = len(v.component)
-    for budget, p in plans.items():
-        out[str(budget)] = _plan_record(p, out[f"wall{budget}"], v, paper.P1, paper.P2)
-    return out
-
-
-TASKS = {name[5:]: fn for name, fn in dict(globals()).items() if name.startswith("task_")}
-TASKS.pop("main")
 
 
 # -- the parent: measure, then tabulate --------------------------------------------------
@@ -383,7 +68,7 @@ def measure(args, tmp: Path) -> dict:
     def child(key, task, task_args, **kw):
         loads[key] = os.getloadavg()
         print(f"[bench_plan] {key} ({load_note()})", file=sys.stderr, flush=True)
-        out[key] = run_child(MODULE, task, task_args, **kw)
+        out[key] = run_task(task, task_args, module=MODULE, **kw)
         return out[key]
 
     out["library_start"] = library_state()
@@ -431,25 +116,25 @@ def p1p2_block(r: dict):
     first, long = r["first"], r["long"]
     median = float(np.median([f["first_path_seconds"] for f in first]))
     wall = float(np.median([f["wall"] for f in first]))
-    at, at_iteration = long["within_1pc"]
+    at, at_samples = long["within_1pc"]
     checks = [f["problems"] for f in [*first, long] if f["problems"]]
     rows = [
         ["first path (Plan.first_path_seconds), median of seeds 0-4", _fmt(median),
          _fmt(paper.PRM_FIRST_PATH_SECONDS), _times(paper.PRM_FIRST_PATH_SECONDS / median)],
-        ["first path: whole plan() call, median (pose checks, search, smoothing, re-check)",
+        ["first path: whole query, median (planner, pose checks, search, smoothing, re-check)",
          _fmt(wall), "-", "-"],
-        ["iterations (samples) to the first path, seeds 0-4",
-         ", ".join(str(f["first_path_iteration"]) for f in first), str(paper.PRM_ITERATIONS),
+        ["samples to the first path (Plan.first_path_samples), seeds 0-4 (paper: iterations)",
+         ", ".join(str(f["first_path_samples"]) for f in first), str(paper.PRM_ITERATIONS),
          "-"],
-        ["first path: cost; via points", f"{first[0]['cost']:.4g}; {first[0]['via_points']}",
-         "-", "-"],
-        [f"{LONG_BUDGET:.0f} s run (seed 0): best cost first reached within 1 %",
-         f"{_fmt(at)} (iteration {at_iteration})", f"{paper.PRM_CONVERGED_SECONDS} s",
+        ["first path: objective value; via points",
+         f"{first[0]['objective_value']:.4g}; {first[0]['via_points']}", "-", "-"],
+        [f"{LONG_BUDGET:.0f} s run (seed 0): best objective value first reached within 1 %",
+         f"{_fmt(at)} (after {at_samples} samples)", f"{paper.PRM_CONVERGED_SECONDS} s",
          _times(paper.PRM_CONVERGED_SECONDS / at) if at > 0 else "-"],
-        [f"{LONG_BUDGET:.0f} s run: final cost (first path's)",
-         f"{long['cost']:.4g} ({first[0]['cost']:.4g})", "-", "-"],
-        [f"{LONG_BUDGET:.0f} s run: iterations in all; best at iteration",
-         f"{long['iterations']:,}; {long['best_iteration']:,}",
+        [f"{LONG_BUDGET:.0f} s run: final objective value (first path's)",
+         f"{long['objective_value']:.4g} ({first[0]['objective_value']:.4g})", "-", "-"],
+        [f"{LONG_BUDGET:.0f} s run: samples in all; best after (paper: iterations)",
+         f"{long['samples']:,}; {long['best_samples']:,}",
          f"{paper.PRM_ITERATIONS}; 219 (section 5.3.2)", "-"],
         [f"{LONG_BUDGET:.0f} s run: via points (len(waypoints) - 2); smoothed",
          f"{long['via_points']}; {long['smoothed']}", "1", "-"],
@@ -461,14 +146,14 @@ def p1p2_block(r: dict):
 
 PAIR_HEADER = [
     "aspect", "planner", "pairs", "first path: solved", "median", "p95",
-    "0.1 s: solved", "cost / our first (median)", "1 s: solved", "cost / our first (median)",
+    "0.1 s: solved", "value / our first (median)", "1 s: solved", "value / our first (median)",
     "first-path query wall (median)",
 ]  # fmt: skip
 ASPECTS = {1: "positive", -1: "negative"}
 
 
 def _ok(run: dict) -> bool:
-    return "error" not in run and run.get("exact", True) and run.get("cost") is not None
+    return "error" not in run and run.get("exact", True) and run.get("objective_value") is not None
 
 
 def _median_p95(values):
@@ -478,23 +163,24 @@ def _median_p95(values):
 
 
 def _ratio_median(runs, reference) -> str:
-    ratios = [r["cost"] / c for r, c in zip(runs, reference, strict=False) if _ok(r) and c]
+    ratios = [
+        r["objective_value"] / c for r, c in zip(runs, reference, strict=False) if _ok(r) and c
+    ]
     return f"{np.median(ratios):.3f}" if ratios else "-"
 
 
 def pair_rows(out: dict, aspect: int) -> list[list]:
     """One row for sgpgrid and one per OMPL planner, on one aspect's pairs."""
     ours = out[f"ours{aspect}"]["records"]
-    reference = [r["0.0"]["cost"] if _ok(r["0.0"]) else None for r in ours]
+    reference = [r["0.0"]["objective_value"] if _ok(r["0.0"]) else None for r in ours]
     rows = []
     for planner in ("sgpgrid plan", *OMPL_PLANNERS):
         records = ours if planner == "sgpgrid plan" else out[f"{planner}{aspect}"]["records"]
-        key, clock = ("0.0", "first_path_seconds") if records is ours else ("first", None)
+        key, wall_key = ("0.0", "wall") if records is ours else ("first", "seconds")
         first = [r[key] for r in records]
         solved = [f for f in first if _ok(f)]
-        times = [f[clock] if clock else f["first_solution_seconds"] for f in solved]
-        median, p95 = _median_p95(times)
-        wall = np.median([f["wall" if clock else "seconds"] for f in solved]) if solved else None
+        median, p95 = _median_p95([f["first_path_seconds"] for f in solved])
+        wall = np.median([f[wall_key] for f in solved]) if solved else None
         row = [ASPECTS[aspect], planner, len(records), f"{len(solved)}/{len(first)}",
                _fmt(median), _fmt(p95)]  # fmt: skip
         for budget in BUDGETS:
@@ -506,7 +192,7 @@ def pair_rows(out: dict, aspect: int) -> list[list]:
 
 def ratio_rows(out: dict, aspect: int) -> list[list]:
     """Ours against each OMPL planner (first-path time; the target is PRM's) and PRM* / PRM
-    (cost at equal budget)."""
+    (objective value at equal budget)."""
     ours = out[f"ours{aspect}"]["records"]
     rows = [_first_ratio_row(out, aspect, planner) for planner in OMPL_PLANNERS]
     rows = [row for row in rows if row]
@@ -514,8 +200,9 @@ def ratio_rows(out: dict, aspect: int) -> list[list]:
         theirs = out[f"{planner}{aspect}"]["records"]
         for budget in BUDGETS:
             b = str(budget)
-            both = [(o[b]["cost"], t[b]["cost"]) for o, t in zip(ours, theirs, strict=False)
-                    if _ok(o[b]) and _ok(t[b])]  # fmt: skip
+            pairs = zip(ours, theirs, strict=False)
+            value = "objective_value"
+            both = [(o[b][value], t[b][value]) for o, t in pairs if _ok(o[b]) and _ok(t[b])]
             if not both:
                 continue
             ratios = [o / t for o, t in both]
@@ -523,7 +210,8 @@ def ratio_rows(out: dict, aspect: int) -> list[list]:
             median = float(np.median(ratios))
             rows.append([
                 ASPECTS[aspect],
-                f"our cost / OMPL {planner}'s at {budget:g} s: median over {len(both)} pairs "
+                f"our objective value / OMPL {planner}'s at {budget:g} s: median over "
+                f"{len(both)} pairs "
                 f"(share with ours <= theirs {100 * share:.0f} %)",
                 f"{median:.3f}", "<= 1" if planner == "PRMstar" else "-",
                 ("met" if median <= 1 else "NOT met") if planner == "PRMstar" else "-",
@@ -537,7 +225,7 @@ def _first_ratio_row(out: dict, aspect: int, planner: str):
     n = len(theirs)
     ours = [r["0.0"] for r in out[f"ours{aspect}"]["records"][:n]]
     ours_t = [r["first_path_seconds"] for r in ours if _ok(r)]
-    their_t = [r["first"]["first_solution_seconds"] for r in theirs if _ok(r["first"])]
+    their_t = [r["first"]["first_path_seconds"] for r in theirs if _ok(r["first"])]
     if not their_t or not ours_t:
         return None
     ratio = np.median(their_t) / np.median(ours_t)
@@ -576,13 +264,14 @@ def grid41_block(out: dict):
          f"{_fmt(b['build_seconds'])} ({b['store_mb']:.0f} MB; {b['peak_rss_mb']:.0f} MB)"],
         ["build: clearance stage", _fmt(b["clearance_seconds"])],
         ["cells of p1's component", f"{q['component_cells']:,}"],
-        ["p1 -> p2 first path: Plan.first_path_seconds; the whole first plan() call of the "
+        ["p1 -> p2 first path: Plan.first_path_seconds; the whole first query of the "
          "process (reads the component from the store)",
          f"{_fmt(first['first_path_seconds'])}; {_fmt(first['wall'])}"],
-        ["first path: iterations; cost; via points",
-         f"{first['first_path_iteration']}; {first['cost']:.4g}; {first['via_points']}"],
-        ["1 s budget: cost; iterations; best at; via points; whole plan() call",
-         f"{budget['cost']:.4g}; {budget['iterations']:,}; {budget['best_iteration']:,}; "
+        ["first path: samples; objective value; via points",
+         f"{first['first_path_samples']}; {first['objective_value']:.4g}; "
+         f"{first['via_points']}"],
+        ["1 s budget: objective value; samples; best after; via points; whole query",
+         f"{budget['objective_value']:.4g}; {budget['samples']:,}; {budget['best_samples']:,}; "
          f"{budget['via_points']}; {_fmt(budget['wall'])}"],
         ["path re-check", "; ".join(x["problems"] for x in (first, budget) if x["problems"])
          or "both valid"],
@@ -601,7 +290,7 @@ def notes(out: dict, args, seconds: float) -> str:
     step = ", ".join(f"{k} {v[0]:.2f}" for k, v in loads.items())
     firsts = {a: [r["0.0"] for r in out[f"ours{a}"]["records"] if _ok(r["0.0"])] for a in ASPECTS}
     direct = {a: sum(f["via_points"] == 0 for f in firsts[a]) for a in ASPECTS}
-    zero = {a: sum(f["first_path_iteration"] == 0 for f in firsts[a]) for a in ASPECTS}
+    zero = {a: sum(f["first_path_samples"] == 0 for f in firsts[a]) for a in ASPECTS}
     start, end = out.get("library_start", "?"), out.get("library_end", "?")
     lines = [
         f"- Load average (1 min) before each child process: {step}{_load_end(out)}. 2 cores, "
@@ -617,14 +306,15 @@ def notes(out: dict, args, seconds: float) -> str:
         f"negative; found before any roadmap sample (the direct motion or the cell-graph "
         f"guide): {zero[1]} and {zero[-1]}. {_hard_pairs(out)}",
         _budget_note(out),
-        f"- sgpgrid: `plan(..., seed=i, time_limit=0 | 0.1 | 1, reuse=False)` (a new roadmap "
-        f"per query); first-path time is `Plan.first_path_seconds` (from the start of the "
-        f"search); the query wall column is the whole `plan()` call (pose checks, search, "
-        f"smoothing and the dense re-check; the library reads a component's cells, "
-        f"{out['ours1']['component_cells']:,} and {out['ours-1']['component_cells']:,} here, "
-        f"from the store at its first query in a process and keeps them). Costs are "
-        f"`Plan.cost` and OMPL's path cost under the same `Validity.cost`, both divided by "
-        f"sgpgrid's first-path cost of the same pair.",
+        f"- sgpgrid: `Planner(ws, validity=v, seed=i).solve(a, b, time_limit=0 | 0.1 | 1)`, "
+        f"a new planner (an empty roadmap) per query on the component read once per process "
+        f"({out['ours1']['component_cells']:,} and {out['ours-1']['component_cells']:,} "
+        f"cells here; `sgpgrid.plan` is the same with the component read at every call); "
+        f"first-path time is `Plan.first_path_seconds` (from the start of the search); the "
+        f"query wall column is the whole query (the planner, pose checks, search, smoothing "
+        f"and the dense re-check). Values are `Plan.objective_value` under the default "
+        f'objective (`"clearance"`), OMPL\'s through the adapter under the same objective, '
+        f"both divided by sgpgrid's first-path value of the same pair.",
         f"- OMPL {_ompl_version()}: {', '.join(OMPL_PLANNERS)} through "
         f"`sgpgrid.planning.ompl` on the first {args.ompl_pairs} pairs per aspect, seed = pair "
         f"index; first solution with `cost_threshold=FIRST_SOLUTION` capped at "
@@ -653,7 +343,7 @@ def _p1p2_note(r: dict) -> str:
     direct = sum(f["via_points"] == 0 for f in r["first"])
     long = r["long"]
     text = f"- p1 -> p2: {direct} of {len(r['first'])} first paths are the direct motion"
-    if long["best_iteration"] == 0:
+    if long["best_samples"] == 0:
         text += f"; no cheaper path turned up in the {LONG_BUDGET:g} s run"
     return text + " (the paper's path has 1 via point)."
 
@@ -691,14 +381,14 @@ def _hard_pairs(out: dict) -> str:
     parts = []
     for a, name in ASPECTS.items():
         runs = [(i, r["0.0"]) for i, r in enumerate(out[f"ours{a}"]["records"]) if _ok(r["0.0"])]
-        hard = [(i, r) for i, r in runs if r["first_path_iteration"] > 0]
+        hard = [(i, r) for i, r in runs if r["first_path_samples"] > 0]
         if len(hard) > 5:
             median, p95 = _median_p95([r["first_path_seconds"] for _, r in hard])
             parts.append(f"{name}: {len(hard)} pairs needed roadmap samples, first path "
                          f"median {_fmt(median)}, p95 {_fmt(p95)}")  # fmt: skip
         elif hard:
             each = ", ".join(
-                f"pair {i} {_fmt(r['first_path_seconds'])} after {r['first_path_iteration']:,} "
+                f"pair {i} {_fmt(r['first_path_seconds'])} after {r['first_path_samples']:,} "
                 f"samples" for i, r in hard
             )  # fmt: skip
             parts.append(f"{name}: {len(hard)} needed roadmap samples ({each})")
@@ -719,7 +409,7 @@ def _budget_note(out: dict) -> str:
                 f"{name} {budget:g} s: {_fmt(seconds)}, {_fmt(wall)} (max {_fmt(longest)})"
             )
     return (
-        "- sgpgrid's budgets as run, median `Plan.seconds` and median whole `plan()` call: "
+        "- sgpgrid's budgets as run, median `Plan.seconds` and median whole query: "
         + "; ".join(parts)
         + "."
     )
@@ -745,7 +435,7 @@ def main(argv=None) -> int:
     parser.add_argument("--task", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.task:
-        return task_main(TASKS, args.task)
+        return task_main(plan_tasks.TASKS, args.task)
     args.ompl_pairs = min(args.ompl_pairs, args.pairs)
     if args.from_raw:
         out = json.loads(Path(args.from_raw).read_text())

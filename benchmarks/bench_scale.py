@@ -17,23 +17,25 @@ from __future__ import annotations
 
 import json
 
-from benchmarks.measure import run_task
+from benchmarks.common import RESULTS, run_task, write_table
+from benchmarks.common import fmt_seconds as fmt
 
 WORKERS = 64
 ESTIMATE_N = 101
 SAMPLES = 48
 
 
-def _save(results_dir, name: str, rows: list[dict]) -> None:
-    (results_dir / f"{name}.json").write_text(json.dumps(rows, indent=1))
+def _save(name: str, rows: list[dict]) -> None:
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / f"{name}.json").write_text(json.dumps(rows, indent=1))
 
 
-def _load(results_dir, name: str) -> list[dict]:
-    path = results_dir / f"{name}.json"
+def _load(name: str) -> list[dict]:
+    path = RESULTS / f"{name}.json"
     return json.loads(path.read_text()) if path.exists() else []
 
 
-def bench_engine(args, write_table, fmt, results_dir):
+def bench_engine(args):
     rows, raw = [], []
     for n in (31, 51):
         if n**6 > args.max_cells or n > args.max_n:
@@ -55,7 +57,7 @@ def bench_engine(args, write_table, fmt, results_dir):
                 r["peak_rss_mb"],
             ]
         )
-    _save(results_dir, "engine", raw)
+    _save("engine", raw)
     write_table(
         "engine",
         "Evaluation of Table 2's grid: the engine against the plain Numba kernel",
@@ -81,9 +83,9 @@ def bench_engine(args, write_table, fmt, results_dir):
     )
 
 
-def bench_cluster(args, write_table, fmt, results_dir):
+def bench_cluster(args):
     r = run_task("cluster", {"n": 31})
-    _save(results_dir, "cluster", [r])
+    _save("cluster", [r])
     ratio = r["cluster_seconds"] / r["threads_seconds"]
     write_table(
         "cluster",
@@ -118,10 +120,10 @@ def bench_cluster(args, write_table, fmt, results_dir):
     )
 
 
-def bench_estimate(args, write_table, fmt, results_dir):
+def bench_estimate(args):
     s = run_task("chunk_sample", {"n": ESTIMATE_N, "samples": SAMPLES})
-    table2 = {r["n"]: r for r in _load(results_dir, "table2")}
-    cluster = _load(results_dir, "cluster")
+    table2 = {r["n"]: r for r in _load("table2")}
+    cluster = _load("cluster")
     kept = s["chunks_not_skipped"]
     per_chunk = s["evaluate_mean_seconds"] + s["local_mean_seconds"] + s["relabel_mean_seconds"]
     compute = kept * per_chunk
@@ -148,7 +150,7 @@ def bench_estimate(args, write_table, fmt, results_dir):
         "scheduling_seconds": scheduling,
         "estimate_seconds": total,
     }
-    _save(results_dir, "estimate", [result])
+    _save("estimate", [result])
     mean = lambda key: f"{1e3 * s[key]:.0f} ms"  # noqa: E731
     rows = [
         ["chunks (shape)", f"{s['chunks']:,} ({'x'.join(map(str, s['chunk_shape']))})"],

@@ -1,12 +1,14 @@
-"""Benchmark tasks, each run in a fresh process by :mod:`benchmarks.measure`.
+"""Benchmark tasks of the tables in ``python -m benchmarks``, each run in a fresh process.
 
-``python -m benchmarks.tasks TASK JSON_ARGS`` prints one JSON line. Every task that times
-sgpgrid first runs a tiny warm-up so that Numba's compile (or cache load) is timed apart.
+``python -m benchmarks.tasks [--task] TASK JSON_ARGS`` runs one and prints one JSON line
+(:func:`benchmarks.common.task_main`); the parent side is :func:`benchmarks.common.run_task`.
+The tasks of the scale tables (:mod:`benchmarks.scale_tasks`) are reached here too. Every task
+that times sgpgrid first runs :func:`benchmarks.workloads.warm_up`, so that Numba's compile (or
+cache load) is timed apart.
 """
 
 from __future__ import annotations
 
-import json
 import shutil
 import sys
 import tempfile
@@ -15,59 +17,26 @@ from pathlib import Path
 
 import numpy as np
 
-from sgpgrid import (
-    Grid,
-    Mechanism,
-    evaluate,
-    label,
-    label_array,
-    label_store,
-    open_workspace,
-    paper,
-)
+from benchmarks import scale_tasks
+from benchmarks.common import store_bytes, task_main, tasks_of
+from benchmarks.workloads import grid_of, warm_up
+from sgpgrid import Mechanism, evaluate, label, open_workspace
 from sgpgrid.analysis import (
     bounded_volume_of,
     grid_summary,
     volume_bounded_orientation,
     volume_fixed_orientation,
 )
-
-
-def grid_of(kind: str, n: int) -> Grid:
-    """The paper's grids (docs/model.md section 6): Eq. 17 and Table 2 (Eq. 20) bounds."""
-    bounds = {"eq17": paper.PATH_BOUNDS, "table2": paper.TABLE2_BOUNDS}.get(kind)
-    if bounds is not None:
-        lower, upper = zip(*bounds, strict=True)
-        return Grid(lower, upper, n)
-    if kind == "table1":
-        lower, upper = zip(*paper.POSITION_BOUNDS, strict=True)
-        return Grid(lower, upper, n)
-    raise ValueError(f"unknown grid kind {kind!r}")
-
-
-def _warm_up() -> float:
-    """Compile or load every kernel a run uses, on a tiny grid; return the seconds."""
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        ws = evaluate(Mechanism.paper(), grid_of("table2", 5), Path(tmp) / "w.zarr", progress=False)
-        label(ws, progress=False)
-        bounded_volume_of(ws, progress=False)
-    # a chunk with several components per aspect takes the relabel pass's union-find path
-    label_array(np.random.default_rng(0).choice(np.array([-1, 0, 1], np.int8), (8, 8)), 4)
-    return time.perf_counter() - start
-
-
-def _du(path: Path) -> int:
-    return sum(p.stat().st_size for p in Path(path).rglob("*") if p.is_file())
+from sgpgrid.stages.label.stage import label_group
 
 
 def task_compile() -> dict:
     """First call of the kernels in a process whose Numba cache directory is empty."""
-    return {"compile_seconds": round(_warm_up(), 3)}
+    return {"compile_seconds": round(warm_up(), 3)}
 
 
 def task_evaluate(kind: str, n: int, store: str | None = None) -> dict:
-    warm = _warm_up()
+    warm = warm_up()
     grid = grid_of(kind, n)
     tmp = tempfile.mkdtemp(prefix="sgpgrid-bench-")
     path = Path(store) if store else Path(tmp) / "w.zarr"
@@ -81,7 +50,7 @@ def task_evaluate(kind: str, n: int, store: str | None = None) -> dict:
         "cells": grid.size,
         "seconds": round(seconds, 3),
         "cells_per_second": grid.size / seconds,
-        "store_bytes": _du(path),
+        "store_bytes": store_bytes(path),
         "warm_up_seconds": round(warm, 3),
         **stats,
     }
@@ -91,10 +60,10 @@ def task_evaluate(kind: str, n: int, store: str | None = None) -> dict:
 
 
 def task_label(store: str) -> dict:
-    warm = _warm_up()
+    warm = warm_up()
     ws = open_workspace(store)
     start = time.perf_counter()
-    table = label_store(ws.group, progress=False, overwrite=True)
+    table = label_group(ws.group, progress=False, overwrite=True)  # no projection: as in 0.4
     seconds = time.perf_counter() - start
     largest = {}
     for aspect, name in ((1, "positive"), (-1, "negative")):
@@ -131,7 +100,7 @@ def task_dask_label(store: str) -> dict:
     from dask_image.ndmeasure import label as dask_label
 
     ws = open_workspace(store)
-    state = da.from_zarr(ws.state)
+    state = da.from_array(ws.state, chunks=ws.state.chunks)  # read through the checked path
     structure = ndi.generate_binary_structure(state.ndim, 1)
     start = time.perf_counter()
     counts = {}
@@ -143,14 +112,14 @@ def task_dask_label(store: str) -> dict:
 
 
 def task_table1(n: int) -> dict:
-    warm = _warm_up()
+    warm = warm_up()
     r = volume_fixed_orientation(Mechanism.paper(), n, progress=False)
     return {**r.as_dict(), "warm_up_seconds": round(warm, 3)}
 
 
 def task_table2(n: int) -> dict:
     """Bounded orientation, timed stage by stage (evaluate, label, project)."""
-    warm = _warm_up()
+    warm = warm_up()
     mech = Mechanism.paper()
     grid = grid_of("table2", n)
     with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
@@ -161,7 +130,7 @@ def task_table2(n: int) -> dict:
         t2 = time.perf_counter()
         positive, negative, _ = bounded_volume_of(ws, progress=False)
         t3 = time.perf_counter()
-        disk = _du(Path(tmp))
+        disk = store_bytes(Path(tmp))
         passes = ws.stages["label"]["seconds_last_run"]
     return {
         "n": n,
@@ -178,99 +147,9 @@ def task_table2(n: int) -> dict:
     }
 
 
-def _kernel_seconds(kernel, mech, grid, chunks, encode=None) -> tuple[float, np.ndarray]:
-    """One thread: ``kernel`` over every chunk box in turn (no store); its seconds (the
-    kernel calls only) and the states' counts, and with ``encode`` (a chunk codec's encode)
-    the nanoseconds spent encoding the chunks that hold a cell."""
-    from sgpgrid.store.chunking import all_chunks, chunk_grid, chunk_slices
-
-    octa = mech.octahedral
-    total = np.zeros(3, np.int64)
-    seconds = 0.0
-    for index in all_chunks(chunk_grid(grid.shape, chunks)):
-        slices = chunk_slices(index, chunks, grid.shape)
-        nodes = tuple(grid.nodes(a)[s] for a, s in enumerate(slices))
-        out = np.zeros(tuple(len(v) for v in nodes), np.int8)
-        args = (nodes, float(grid.spacing[2]), mech.base, mech.platform, mech.leg_min,
-                mech.leg_max, octa.vertex_leg, octa.vertex_legs, octa.scale, out)  # fmt: skip
-        # the plain kernel is the tests' reference (tests/reference_evaluate.py)
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-        from reference_evaluate import evaluate_block_plain
-
-        from sgpgrid.stages.evaluate._kernels.evaluate import evaluate_block
-
-        start = time.perf_counter()  # the kernel alone: not the allocation, not the check
-        if kernel == "plain":
-            evaluate_block_plain(*args)
-        else:
-            evaluate_block(*args, np.zeros(2, np.int64))
-        seconds += time.perf_counter() - start
-        total += [np.count_nonzero(out == 1), np.count_nonzero(out == -1), 0]
-        if encode is not None and total.any():
-            padded = np.zeros(chunks, np.int8)
-            padded[tuple(slice(0, n) for n in out.shape)] = out
-            start = time.perf_counter()
-            encode(padded)
-            total[2] += int(1e9 * (time.perf_counter() - start))
-    return seconds, total
-
-
-def _state_codec(chunks):
-    """The state array's whole-chunk codec, on a throwaway in-memory array."""
-    import zarr
-
-    from sgpgrid.store.chunkio import ChunkCodec
-    from sgpgrid.store.codecs import state_codec
-
-    array = zarr.create_array(
-        zarr.storage.MemoryStore(), shape=chunks, chunks=chunks, dtype="int8",
-        fill_value=0, compressors=state_codec(),
-    )  # fmt: skip
-    return ChunkCodec.of(array)
-
-
-def task_evaluate_engine(n: int) -> dict:
-    """Table 2's grid at ``n``: the plain kernel and the output-sensitive one over every chunk
-    (one thread, no store), then the engine (store, threads): seconds each."""
-    import numba
-
-    from sgpgrid.store.chunking import default_chunks
-
-    warm = _warm_up()
-    mech, grid = Mechanism.paper(), grid_of("table2", n)
-    chunks = default_chunks(grid.shape)
-    _kernel_seconds("plain", mech, grid_of("table2", 5), default_chunks((5,) * 6))
-    _kernel_seconds("sparse", mech, grid_of("table2", 5), default_chunks((5,) * 6))
-    plain, plain_counts = _kernel_seconds("plain", mech, grid, chunks)
-    codec = _state_codec(chunks)
-    sparse, sparse_counts = _kernel_seconds("sparse", mech, grid, chunks, codec.encode)
-    assert (plain_counts[:2] == sparse_counts[:2]).all(), "the kernels disagree"
-    with tempfile.TemporaryDirectory(prefix="sgpgrid-bench-") as tmp:
-        t0 = time.perf_counter()
-        ws = evaluate(mech, grid, Path(tmp) / "w.zarr", progress=False)
-        engine = time.perf_counter() - t0
-        stage = ws.stages["evaluate"]
-        assert (stage["positive"], stage["negative"]) == tuple(plain_counts[:2].tolist())
-        disk = _du(Path(tmp))
-    return {
-        "n": n,
-        "cells": grid.size,
-        "plain_kernel_seconds": round(plain, 3),
-        "sparse_kernel_seconds": round(sparse, 3),
-        "engine_seconds": round(engine, 3),
-        "encode_seconds": round(sparse_counts[2] / 1e9, 3),
-        "threads": numba.config.NUMBA_NUM_THREADS,
-        "nodes_in_leg_limits": stage["nodes_in_leg_limits"],
-        "chunks": stage["chunks"],
-        "chunks_skipped": stage["chunks_skipped"],
-        "store_bytes": disk,
-        "warm_up_seconds": round(warm, 3),
-    }
-
-
 def task_table2_api(n: int) -> dict:
     """The same through the one-call public API (what a user runs)."""
-    _warm_up()
+    warm_up()
     r = volume_bounded_orientation(Mechanism.paper(), n, progress=False)
     return {"n": n, "seconds": round(r.seconds, 3)}
 
@@ -278,7 +157,7 @@ def task_table2_api(n: int) -> dict:
 def task_prepare(kind: str, n: int, store: str, labelled: bool = False) -> dict:
     ws = evaluate(Mechanism.paper(), grid_of(kind, n), store, progress=False)
     if labelled:
-        label_store(ws.group, progress=False)
+        label(ws, progress=False)
     return {"store": store}
 
 
@@ -286,16 +165,7 @@ def task_summary(store: str) -> dict:
     return grid_summary(open_workspace(store))
 
 
-TASKS = {name[5:]: fn for name, fn in globals().items() if name.startswith("task_")}
-
-
-def _scale_tasks() -> dict:
-    from benchmarks import scale_tasks  # it imports this module: loaded on first use
-
-    return {n[5:]: f for n, f in vars(scale_tasks).items() if n.startswith("task_")}
-
+TASKS = {**tasks_of(globals()), **scale_tasks.TASKS}
 
 if __name__ == "__main__":
-    name, args = sys.argv[1], json.loads(sys.argv[2])
-    task = TASKS.get(name) or _scale_tasks()[name]
-    print(json.dumps(task(**args), default=float))
+    sys.exit(task_main(TASKS, sys.argv[1:]))

@@ -18,7 +18,7 @@ plan:
   goal: [-0.6, 0.6, 0.9, -9, -54, 0]
   seed: 0
   time_limit: 2.0
-  cost: true
+  objective: clearance                 # length plus the clearance penalty (the paper's cost)
 # Paper section 5.4, Eqs. 23-27: from px1 to another assembly mode of its legs (px2).
 assembly:
   pose: [0.30, 0.90, 0.40, -90, -45, 45]

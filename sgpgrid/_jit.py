@@ -30,8 +30,7 @@ def inlined(function):
     """:func:`serial`, and inlined into every kernel that calls it (Numba IR inlining).
 
     For the small helpers called per cell: an ordinary call of a compiled function that
-    takes arrays costs tens of nanoseconds (measured: a face walk of 170 k cells went from
-    10 ms to 0.35 ms once its helper's body was written in place).
+    takes arrays is not free (docs/design.md, on kernel calls).
     """
     return numba.njit(inline="always", **SERIAL_OPTIONS)(function)
 

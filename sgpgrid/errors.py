@@ -1,10 +1,55 @@
-"""The errors sgpgrid raises on bad input. The CLI turns each into a message and exit 2."""
+"""The errors sgpgrid raises on bad input or a bad store; the CLI turns each into a message.
+
+Every error a public function raises is one of these, and all derive from
+:class:`SgpgridError`, so ``except sgpgrid.SgpgridError`` catches everything that is the
+caller's input or data rather than a bug. Errors about a malformed value also derive from
+``ValueError`` (and :class:`DKConvergenceError` from ``RuntimeError``), as numpy users expect.
+
+Examples
+--------
+>>> from sgpgrid import errors
+>>> issubclass(errors.GridError, errors.SgpgridError), issubclass(errors.GridError, ValueError)
+(True, True)
+>>> sorted(n for n in errors.__all__ if n.startswith("Store"))
+['StoreDamagedError', 'StoreError', 'StoreLockedError']
+"""
 
 from __future__ import annotations
 
+__all__ = [
+    "ConfigError",
+    "ConfigMismatchError",
+    "DKConvergenceError",
+    "DisconnectedError",
+    "GridError",
+    "InputError",
+    "InvalidPoseError",
+    "LegsError",
+    "MechanismError",
+    "NoAssemblyModeError",
+    "NoPathFoundError",
+    "NotOctahedralError",
+    "PlanningError",
+    "SgpgridError",
+    "StageMissingError",
+    "StoreDamagedError",
+    "StoreError",
+    "StoreLockedError",
+]
+
 
 class SgpgridError(Exception):
-    """Base class of every error that is the user's input, not a bug."""
+    """Base class of every error that is the user's input or data, not a bug.
+
+    Examples
+    --------
+    >>> import sgpgrid
+    >>> try:
+    ...     sgpgrid.Mechanism.paper().ik([0.0, 0.0, float("nan"), 0.0, 0.0, 0.0])
+    ... except sgpgrid.SgpgridError as error:
+    ...     print(type(error).__name__, "-", error)
+    InputError - poses must be finite, got nan at index [2]
+    """
 
 
 class ConfigError(SgpgridError, ValueError):
@@ -12,11 +57,23 @@ class ConfigError(SgpgridError, ValueError):
 
 
 class InputError(SgpgridError, ValueError):
-    """A malformed argument to the API: a wrong shape, NaN or inf, a value out of range."""
+    """A malformed argument to the API: a wrong type or shape, NaN or inf, a value out of range."""
 
 
 class MechanismError(InputError):
     """A degenerate mechanism: repeated legs, coincident or collinear anchors, bad limits."""
+
+
+class LegsError(InputError):
+    """Invalid direct-kinematics input: wrong shape, NaN or inf, non-positive legs or tolerances."""
+
+
+class NotOctahedralError(SgpgridError, ValueError):
+    """The mechanism is not a 3-3 (octahedral) one, or is architecturally singular."""
+
+
+class DKConvergenceError(SgpgridError, RuntimeError):
+    """Newton did not converge from the given guess (or the eigenvalue iteration failed)."""
 
 
 class StoreError(SgpgridError):

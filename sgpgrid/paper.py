@@ -4,6 +4,21 @@ Au, Chung and Chen, *Path Planning and Assembly Mode-Changes of 6-DOF Stewart-Go
 Parallel Manipulators*. Equation and table numbers are the paper's; docs/model.md explains
 where its printed equations are off (the leg pairing of Eqs. 3-8) and which of its tables this
 model reproduces exactly (Table 1) or not (Table 2's negative aspect).
+
+Examples
+--------
+Poses are ``(x, y, z, alpha, beta, gamma)`` with the angles in radians; the published tables
+map the node count to the printed figures:
+
+>>> import math
+>>> from sgpgrid import paper
+>>> [round(math.degrees(a), 1) for a in paper.P1[3:]]
+[-27.0, 9.0, -9.0]
+>>> paper.LEG_LIMITS
+(0.917823, 2.134458)
+>>> volume, cells, filtered_volume, filtered_cells, seconds = paper.TABLE1[11]
+>>> cells, filtered_cells
+(38, 33)
 """
 
 from __future__ import annotations
@@ -24,7 +39,17 @@ LEG_LIMITS = (0.917823, 2.134458)  # Eq. 16, an open interval
 
 
 def anchors() -> tuple[np.ndarray, np.ndarray]:
-    """Base and platform anchors of the paper's 3-3 platform, ``(6, 3)`` each, in leg order."""
+    """Base and platform anchors of the paper's 3-3 platform, ``(6, 3)`` each, in leg order.
+
+    Examples
+    --------
+    Each base point and each platform point carries two legs (the 3-3 pattern):
+
+    >>> from sgpgrid import paper
+    >>> base, platform = paper.anchors()
+    >>> base.shape, len({tuple(p) for p in base}), len({tuple(p) for p in platform})
+    ((6, 3), 3, 3)
+    """
     base = np.array([BASE_POINTS[b] for _, b in LEGS], dtype=np.float64)
     platform = np.array([PLATFORM_POINTS[m] for m, _ in LEGS], dtype=np.float64)
     return base, platform

@@ -1,30 +1,24 @@
 """Analyses of a finished workspace: volumes (paper Tables 1-3), adaptive refinement, figures.
 
-Depends on :mod:`sgpgrid.workspace` and :mod:`sgpgrid.model`; never on planning.
+Depends on :mod:`sgpgrid.stages`, :mod:`sgpgrid.workspace` and :mod:`sgpgrid.model`; never on
+planning. Names load on first use (:mod:`sgpgrid._lazy`).
 """
 
-from sgpgrid.analysis.adaptive import AdaptiveVolume, adaptive_volume
-from sgpgrid.analysis.projection import PositionMasks, position_masks
-from sgpgrid.analysis.summary import grid_summary
-from sgpgrid.analysis.tables import (
-    AspectVolume,
-    BoundedOrientationVolume,
-    FixedOrientationVolume,
-    bounded_volume_of,
-    volume_bounded_orientation,
-    volume_fixed_orientation,
-)
+from sgpgrid._lazy import attach
 
-__all__ = [
-    "AdaptiveVolume",
-    "AspectVolume",
-    "BoundedOrientationVolume",
-    "FixedOrientationVolume",
-    "PositionMasks",
-    "adaptive_volume",
-    "bounded_volume_of",
-    "grid_summary",
-    "position_masks",
-    "volume_bounded_orientation",
-    "volume_fixed_orientation",
-]
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "AdaptiveVolume": "sgpgrid.analysis.adaptive",
+        "AspectVolume": "sgpgrid.analysis.tables",
+        "BoundedOrientationVolume": "sgpgrid.analysis.tables",
+        "FixedOrientationVolume": "sgpgrid.analysis.tables",
+        "PositionMasks": "sgpgrid.analysis.projection",
+        "adaptive_volume": "sgpgrid.analysis.adaptive",
+        "bounded_volume_of": "sgpgrid.analysis.tables",
+        "grid_summary": "sgpgrid.analysis.summary",
+        "position_masks": "sgpgrid.analysis.projection",
+        "volume_bounded_orientation": "sgpgrid.analysis.tables",
+        "volume_fixed_orientation": "sgpgrid.analysis.tables",
+    },
+)

@@ -14,9 +14,8 @@ cell is *boundary* if
   holds none of this aspect's volume; or
 * (``leg_bounds=True``) a leg limit may cross the cell: at a fixed orientation each leg's
   length ranges exactly over the distances from a fixed point to the cell, so this is decided
-  without sampling. Without it, thin features that no centre of the base grid hits are lost:
-  the paper's tapered regions under the workspace, 0.0058 unit^3 at base n = 51 (a 801
-  grid's positive nodes in base cells that the neighbour rule calls interior and out).
+  without sampling. Without it, thin features that no centre of the base grid hits are lost,
+  such as the paper's tapered regions under the workspace (docs/analysis.md).
 
 and (with ``leg_bounds``) is never boundary if a leg is outside its limits on the whole cell:
 its volume is exactly 0. Boundary cells are split into 8 children (each side halved), the
@@ -59,7 +58,7 @@ Cost and memory: boundary cells grow about 4 times per level (8 for a uniform gr
 they are kept: one int64 key per refined cell and two int8 per child (state, leg verdict),
 the children built in batches on ``NUMBA_NUM_THREADS`` threads. States come from a
 fixed-orientation kernel that does ``Mechanism.state``'s arithmetic with the rotation
-computed once (the same states, about 3 times faster).
+computed once (the same states; docs/benchmarks.md has the cost).
 """
 
 from __future__ import annotations
@@ -70,11 +69,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sgpgrid.analysis._checks import check_aspect, check_mechanism
 from sgpgrid.analysis._kernels import adaptive as _k
-from sgpgrid.model import Mechanism
+from sgpgrid.errors import InputError
 from sgpgrid.model._kernels.kinematics import anchor_offsets, rotated_anchors, rotation
-from sgpgrid.store import Execution
-from sgpgrid.workspace import Grid
+from sgpgrid.model.mechanism import Mechanism
+from sgpgrid.store.executor import Execution
+from sgpgrid.workspace.grid import Grid
 
 REGIONS = ("cells", "box")
 _BATCH = 1 << 16  # parents per batch: 512 Ki children, 25 MB of poses
@@ -160,6 +161,8 @@ def adaptive_volume(
     depth: int = 6,
     region: str = "cells",
     leg_bounds: bool = True,
+    workers: int | None = None,
+    progress: bool = True,
 ) -> AdaptiveVolume:
     """Volume of one aspect at a fixed orientation, refining boundary cells ``depth`` times.
 
@@ -183,6 +186,11 @@ def adaptive_volume(
     leg_bounds : bool
         Also split cells that a leg limit may cross, and never those that a leg limit
         excludes wholly (see the module notes); False keeps the neighbour rule alone.
+    workers : int, optional
+        Threads for the batches of each level (default ``NUMBA_NUM_THREADS``). The batches
+        share the level's arrays in memory, so they run in this process (no Dask client).
+    progress : bool
+        Show a progress bar per level.
 
     Returns
     -------
@@ -190,12 +198,27 @@ def adaptive_volume(
 
     Raises
     ------
-    ValueError
-        For arguments out of range; the message names the argument.
+    InputError
+        For arguments of the wrong type or out of range; the message names the argument.
+
+    Examples
+    --------
+    At depth 0 this is the uniform grid, and the paper's Table 1 row n = 11 (38 cells);
+    each level of refinement narrows the interval around the converged volume (2.712):
+
+    >>> from sgpgrid import Mechanism, adaptive_volume
+    >>> mech = Mechanism.paper()
+    >>> round(adaptive_volume(mech, base_n=11, depth=0).volume, 6)
+    2.736
+    >>> result = adaptive_volume(mech, base_n=11, depth=4, progress=False)
+    >>> [round(level.bound, 2) for level in result.levels]
+    [12.53, 6.07, 2.7, 1.29, 0.64]
+    >>> bool(result.lower <= 2.712 <= result.upper), round(result.volume, 4)
+    (True, 2.7119)
     """
     started = time.perf_counter()
     args = _check(mechanism, orientation, bounds, aspect, base_n, depth, region, leg_bounds)
-    refinement = _Refinement(mechanism, *args)
+    refinement = _Refinement(mechanism, *args, execution=Execution(workers, progress))
     levels, keys = refinement.base_level()
     for level in range(1, refinement.depth + 1):
         record, keys = refinement.refine(keys, level, levels[-1].lower)
@@ -222,8 +245,11 @@ class _Refinement:
     sorted.
     """
 
-    def __init__(self, mechanism, orientation, lower, upper, n, aspect, depth, region, legs):
+    def __init__(
+        self, mechanism, orientation, lower, upper, n, aspect, depth, region, legs, *, execution
+    ):
         self.aspect, self.depth, self.region, self.legs, self.n = aspect, depth, region, legs, n
+        self.execution = execution
         grid = Grid(lower, upper, n, orientation=orientation)
         self.lo, self.h = np.array(grid.lower), grid.spacing
         self.cell_volume = grid.cell_volume  # the very float evaluate_box's reference uses
@@ -297,9 +323,10 @@ class _Refinement:
         """
         batches = [(start,) for start in range(0, keys.size, _BATCH)]
         children = _Children(self, keys, level)
-        evaluations = sum(result for _, result in _in_batch_order(children, batches))
+        run = self.execution
+        evaluations = sum(r for _, r in _in_batch_order(children, batches, run, f"level {level}"))
         boundary = _Boundary(self, keys, level, children.states, children.legs)
-        results = [result for _, result in _in_batch_order(boundary, batches)]
+        results = [r for _, r in _in_batch_order(boundary, batches, run, f"level {level} faces")]
         unit = self.cell_volume / 8.0**level
         low = lower + sum(r.inside for r in results) * unit
         split = sum(r.split for r in results)
@@ -317,12 +344,12 @@ class _Refinement:
         return record, np.concatenate([r.keys for r in results])
 
 
-def _in_batch_order(task, batches):
+def _in_batch_order(task, batches, execution: Execution, description: str):
     """Run ``task`` on every batch on the shared executor; results in batch order.
 
     Batch order keeps the keys of the next level sorted, as the neighbour search needs.
     """
-    results = dict(Execution(progress=False).map(task, batches, "adaptive"))
+    results = dict(execution.map(task, batches, description))
     return [(batch, results[batch]) for batch in batches]
 
 
@@ -431,23 +458,22 @@ def _region(region, n, level):
 
 
 def _check(mechanism, orientation, bounds, aspect, base_n, depth, region, leg_bounds):
-    if not isinstance(mechanism, Mechanism):
-        raise ValueError(f"mechanism must be a sgpgrid.Mechanism, got {type(mechanism).__name__}")
-    if region not in REGIONS:
-        raise ValueError(f"region must be one of {REGIONS}, got {region!r}")
-    if isinstance(aspect, bool) or aspect not in (1, -1):
-        raise ValueError(f"aspect must be +1 or -1, got {aspect!r}")
+    check_mechanism(mechanism)
+    if not isinstance(region, str) or region not in REGIONS:
+        raise InputError(f"region must be one of {REGIONS}, got {region!r}")
+    check_aspect(aspect)
     if not isinstance(leg_bounds, bool | np.bool_):
-        raise ValueError(f"leg_bounds must be True or False, got {leg_bounds!r}")
-    angles = np.asarray(orientation, dtype=float)
-    if angles.shape != (3,) or not np.all(np.isfinite(angles)):
-        raise ValueError(f"orientation must be 3 finite angles (radians), got {orientation!r}")
-    box = np.asarray(bounds, dtype=float)
-    if box.shape != (3, 2) or not np.all(np.isfinite(box)):
-        raise ValueError(f"bounds must be 3 finite (lower, upper) pairs, got {bounds!r}")
+        raise InputError(f"leg_bounds must be True or False, got {leg_bounds!r}")
+    angles = _floats(orientation)
+    if angles is None or angles.shape != (3,) or not np.all(np.isfinite(angles)):
+        raise InputError(f"orientation must be 3 finite angles (radians), got {orientation!r}")
+    box = _floats(bounds)
+    if box is None or box.shape != (3, 2) or not np.all(np.isfinite(box)):
+        raise InputError(f"bounds must be 3 finite (lower, upper) pairs, got {bounds!r}")
     if np.any(box[:, 0] >= box[:, 1]):
-        raise ValueError(f"bounds: each lower bound must be below its upper bound, got {bounds!r}")
-    counts = np.atleast_1d(np.asarray(base_n))
+        raise InputError(f"bounds: each lower bound must be below its upper bound, got {bounds!r}")
+    counts = _floats(base_n, keep=True)
+    counts = np.atleast_1d(counts if counts is not None else np.asarray([], dtype=object))
     counts = np.repeat(counts, 3) if counts.size == 1 else counts
     if (
         isinstance(base_n, bool)
@@ -455,12 +481,23 @@ def _check(mechanism, orientation, bounds, aspect, base_n, depth, region, leg_bo
         or counts.dtype.kind not in "iu"
         or np.any(counts < 2)
     ):
-        raise ValueError(f"base_n must be an integer >= 2 or 3 of them, got {base_n!r}")
+        raise InputError(f"base_n must be an integer >= 2 or 3 of them, got {base_n!r}")
     n = tuple(int(v) for v in counts)
     if isinstance(depth, bool) or not isinstance(depth, int | np.integer) or depth < 0:
-        raise ValueError(f"depth must be an integer >= 0, got {depth!r}")
+        raise InputError(f"depth must be an integer >= 0, got {depth!r}")
     # keys are int64: the base cell's index and 3 bits per level must fit in 62 bits
     if (math.prod(n) - 1).bit_length() + 3 * int(depth) > 62:
-        raise ValueError(f"depth {depth} is too deep for base_n {n}: cell keys would overflow")
+        raise InputError(f"depth {depth} is too deep for base_n {n}: cell keys would overflow")
     lower, upper = tuple(box[:, 0]), tuple(box[:, 1])
     return tuple(angles), lower, upper, n, int(aspect), int(depth), region, bool(leg_bounds)
+
+
+def _floats(value, keep: bool = False) -> np.ndarray | None:
+    """``value`` as a float array (or as it is, with ``keep``), None if it is not numbers."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):  # ragged sequences
+        return None
+    if arr.dtype.kind not in "iuf":
+        return None
+    return arr if keep else arr.astype(float)

@@ -17,7 +17,8 @@ from matplotlib.patches import Patch
 from scipy import ndimage
 
 from sgpgrid._png import DPI, save_png
-from sgpgrid.workspace import Grid
+from sgpgrid.errors import InputError
+from sgpgrid.workspace.grid import Grid
 
 MAX_POINTS = 40_000
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
@@ -42,22 +43,22 @@ def surface_voxels(mask: np.ndarray) -> np.ndarray:
     """
     mask = np.asarray(mask)
     if mask.dtype != np.bool_ or mask.ndim != 3:
-        raise ValueError(f"mask must be a 3-D boolean array, got {mask.ndim}-D {mask.dtype}")
+        raise InputError(f"mask must be a 3-D boolean array, got {mask.ndim}-D {mask.dtype}")
     interior = ndimage.binary_erosion(mask, structure=_FACES, border_value=0)
     return np.argwhere(mask & ~interior).astype(np.int64)
 
 
 def _check_masks(masks, grid: Grid) -> dict[str, np.ndarray]:
     if not isinstance(masks, dict) or not masks:
-        raise ValueError("masks must be a non-empty dict mapping a label to a boolean array")
+        raise InputError("masks must be a non-empty dict mapping a label to a boolean array")
     shape = tuple(grid.shape[:3])
     checked = {}
     for label, mask in masks.items():
         arr = np.asarray(mask)
         if arr.dtype != np.bool_:
-            raise ValueError(f"mask {label!r} must be boolean, got dtype {arr.dtype}")
+            raise InputError(f"mask {label!r} must be boolean, got dtype {arr.dtype}")
         if arr.shape != shape:
-            raise ValueError(
+            raise InputError(
                 f"mask {label!r} has shape {arr.shape}, but the grid's position nodes have "
                 f"shape {shape}"
             )
@@ -136,7 +137,7 @@ def position_workspace_figure(
 
     Raises
     ------
-    ValueError
+    InputError
         For an empty ``masks``, or a mask that is not boolean or not of the position shape.
 
     Notes
@@ -233,7 +234,7 @@ def position_slices_figure(
 
     Raises
     ------
-    ValueError
+    InputError
         For bad masks (see :func:`position_workspace_figure`), more than 6 masks, or z values
         outside the grid's cells.
 
@@ -246,7 +247,7 @@ def position_slices_figure(
     """
     masks = _check_masks(masks, grid)
     if len(masks) > len(_COLOURS):
-        raise ValueError(f"at most {len(_COLOURS)} masks can be overlaid, got {len(masks)}")
+        raise InputError(f"at most {len(_COLOURS)} masks can be overlaid, got {len(masks)}")
     labels = list(masks)
     codes = np.zeros(grid.shape[:3], dtype=np.int64)
     for i, mask in enumerate(masks.values()):
@@ -260,9 +261,9 @@ def position_slices_figure(
         z_values = np.linspace(z_nodes[first], z_nodes[last], 7)[1:-1]
     z_values = np.atleast_1d(np.asarray(z_values, dtype=float))
     if not 1 <= z_values.size <= 11 or z_values.ndim != 1:
-        raise ValueError(f"give 1 to 11 z values, got {z_values.size}")
+        raise InputError(f"give 1 to 11 z values, got {z_values.size}")
     if np.any(~np.isfinite(z_values)) or np.any((z_values < zlo) | (z_values > zhi)):
-        raise ValueError(f"z values {z_values.tolist()} must lie in [{zlo:.6g}, {zhi:.6g}]")
+        raise InputError(f"z values {z_values.tolist()} must lie in [{zlo:.6g}, {zhi:.6g}]")
     z_index = np.clip(np.rint((z_values - grid.lower[2]) / grid.spacing[2]), 0, len(z_nodes) - 1)
     z_index = z_index.astype(np.int64)
     j = int(np.argmax((codes > 0).sum(axis=(0, 2))))
@@ -322,7 +323,7 @@ def volume_convergence_figure(rows, path, *, title: str) -> Path:
 
     Raises
     ------
-    ValueError
+    InputError
         If ``rows`` is empty or a row lacks ``n`` or ``volume``.
     """
     rows = _convergence_rows(rows, ("volume",))
@@ -363,7 +364,7 @@ def aspect_convergence_figure(rows, path, *, title: str) -> Path:
 
     Raises
     ------
-    ValueError
+    InputError
         If ``rows`` is empty or a row lacks a key it needs.
     """
     aspects = ("positive", "negative")
@@ -384,10 +385,10 @@ def aspect_convergence_figure(rows, path, *, title: str) -> Path:
 def _convergence_rows(rows, keys) -> list[dict]:
     rows = list(rows)
     if not rows:
-        raise ValueError("rows must hold at least one row")
+        raise InputError("rows must hold at least one row")
     for row in rows:
         if not isinstance(row, dict) or any(k not in row for k in ("n", *keys)):
-            raise ValueError(
+            raise InputError(
                 f"each row needs the keys 'n' and {', '.join(map(repr, keys))}, got {row!r}"
             )
     return sorted(rows, key=lambda r: float(r["n"]))

@@ -1,7 +1,8 @@
 """The paper's volume tables as functions: Table 1 (fixed orientation) and Table 2 (bounded).
 
-Each builds its workspace through :func:`sgpgrid.workspace.build_workspace` (a temporary
-store unless one is given) and counts from it; docs/model.md section 7 defines the volumes.
+Each builds its workspace through :func:`sgpgrid.stages.pipeline.build_workspace` (a
+temporary store unless one is given) and counts from it; docs/model.md section 7 defines the
+volumes.
 """
 
 from __future__ import annotations
@@ -14,11 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from sgpgrid import paper
+from sgpgrid.analysis._checks import as_workspace, bounds_pairs, check_aspect, check_mechanism
 from sgpgrid.analysis.projection import position_masks
-from sgpgrid.model import Mechanism
+from sgpgrid.model.mechanism import Mechanism
 from sgpgrid.stages.pipeline import build_workspace
-from sgpgrid.store import Execution
-from sgpgrid.workspace import Grid, Workspace
+from sgpgrid.workspace.grid import Grid
 
 
 @dataclass(frozen=True)
@@ -47,8 +48,9 @@ def volume_fixed_orientation(
     aspect: int = 1,
     store=None,
     chunks=None,
-    workers=None,
+    workers: int | None = None,
     progress: bool = True,
+    client=None,
 ) -> FixedOrientationVolume:
     """Unfiltered and filtered volume of one aspect at a fixed orientation (paper Table 1).
 
@@ -63,24 +65,49 @@ def volume_fixed_orientation(
         Position bounds (default paper Eq. 18).
     aspect : {1, -1}
         Which aspect to measure (Table 1 is the positive one).
-    store : path, optional
+    store : path, URL or zarr store, optional
         Where to keep the workspace store; default a temporary directory removed after.
-    chunks, workers, progress
+    chunks, workers, progress, client
         As for :func:`sgpgrid.evaluate`.
 
     Returns
     -------
     FixedOrientationVolume
         Counts, volumes and the seconds taken (evaluation + labelling + counting).
+
+    Raises
+    ------
+    InputError
+        For a mechanism that is not a :class:`~sgpgrid.Mechanism`, malformed bounds or an
+        aspect other than +1 or -1.
+    GridError
+        For an invalid node count or orientation.
+
+    Examples
+    --------
+    The first row of the paper's Table 1 (n = 11), reproduced exactly:
+
+    >>> from sgpgrid import Mechanism, volume_fixed_orientation
+    >>> row = volume_fixed_orientation(Mechanism.paper(), 11, progress=False)
+    >>> row.unfiltered_cells, row.filtered_cells, row.components
+    (38, 33, 5)
+    >>> round(row.unfiltered_volume, 6), round(row.filtered_volume, 6)
+    (2.736, 2.376)
     """
-    if aspect not in (1, -1):
-        raise ValueError(f"aspect must be +1 or -1, got {aspect!r}")
-    lower, upper = zip(*bounds, strict=True)
-    grid = Grid(lower, upper, n, orientation=tuple(orientation))
+    check_mechanism(mechanism)
+    check_aspect(aspect)
+    lower, upper = bounds_pairs(bounds, 3, "bounds")
+    grid = Grid(lower, upper, n, orientation=orientation)
     start = time.perf_counter()
     with _store_dir(store) as path:
         workspace = build_workspace(
-            mechanism, grid, path, chunks=chunks, execution=Execution(workers, progress)
+            mechanism,
+            grid,
+            path,
+            chunks=chunks,
+            workers=workers,
+            progress=progress,
+            client=client,
         )
         table = workspace.components
         of_aspect = table.aspect == aspect
@@ -128,8 +155,16 @@ class BoundedOrientationVolume:
         return asdict(self)
 
 
-def bounded_volume_of(workspace: Workspace, *, workers=None, progress=True, client=None):
+def bounded_volume_of(workspace, *, workers: int | None = None, progress: bool = True, client=None):
     """Both aspects' bounded-orientation volumes of an evaluated, labelled workspace.
+
+    Parameters
+    ----------
+    workspace : Workspace or store location
+        A labelled 6-D workspace, or where its store is (opened with
+        :func:`~sgpgrid.open_workspace`).
+    workers, progress, client
+        As for :func:`sgpgrid.evaluate`.
 
     Returns
     -------
@@ -137,6 +172,7 @@ def bounded_volume_of(workspace: Workspace, *, workers=None, progress=True, clie
     masks : PositionMasks
         The position projection they were counted from.
     """
+    workspace = as_workspace(workspace)
     masks = position_masks(workspace, workers=workers, progress=progress, client=client)
     table = workspace.components
     result = []
@@ -166,8 +202,9 @@ def volume_bounded_orientation(
     *,
     store=None,
     chunks=None,
-    workers=None,
+    workers: int | None = None,
     progress: bool = True,
+    client=None,
 ) -> BoundedOrientationVolume:
     """Position volume per aspect with the orientation bounded (paper Table 2).
 
@@ -181,17 +218,51 @@ def volume_bounded_orientation(
         Nodes per axis.
     bounds, angle_bounds : 3 pairs each
         Position bounds and angle bounds (radians; default +-30 degrees, paper Eq. 20).
-    store, chunks, workers, progress
+    store, chunks, workers, progress, client
         As for :func:`volume_fixed_orientation`.
+
+    Returns
+    -------
+    BoundedOrientationVolume
+        Both aspects' figures and the seconds taken.
+
+    Raises
+    ------
+    InputError
+        For a mechanism that is not a :class:`~sgpgrid.Mechanism` or malformed bounds.
+    GridError
+        For an invalid node count or angle bounds.
+
+    Examples
+    --------
+    A coarse Table 2 (5 nodes per axis, 5^6 cells). The positive aspect is the larger one;
+    at this resolution its largest 6-D component covers 5 of its 6 position cells:
+
+    >>> from sgpgrid import Mechanism, volume_bounded_orientation
+    >>> row = volume_bounded_orientation(Mechanism.paper(), 5, progress=False)
+    >>> row.positive.position_cells, row.negative.position_cells
+    (6, 2)
+    >>> row.positive.position_cells_largest
+    5
     """
-    lower, upper = zip(*(tuple(bounds) + tuple(angle_bounds)), strict=True)
-    grid = Grid(lower, upper, n)
+    check_mechanism(mechanism)
+    lower, upper = bounds_pairs(bounds, 3, "bounds")
+    angle_lower, angle_upper = bounds_pairs(angle_bounds, 3, "angle_bounds")
+    grid = Grid(lower + angle_lower, upper + angle_upper, n)
     start = time.perf_counter()
     with _store_dir(store) as path:
         workspace = build_workspace(
-            mechanism, grid, path, chunks=chunks, execution=Execution(workers, progress)
+            mechanism,
+            grid,
+            path,
+            chunks=chunks,
+            workers=workers,
+            progress=progress,
+            client=client,
         )
-        positive, negative, _ = bounded_volume_of(workspace, workers=workers, progress=progress)
+        positive, negative, _ = bounded_volume_of(
+            workspace, workers=workers, progress=progress, client=client
+        )
     return BoundedOrientationVolume(grid.n[0], positive, negative, time.perf_counter() - start)
 
 
@@ -202,9 +273,9 @@ class _store_dir:
         self.store = store
         self._tmp = None
 
-    def __enter__(self) -> Path:
+    def __enter__(self):
         if self.store is not None:
-            return Path(self.store)
+            return self.store  # a path, a URL or a zarr store: build_workspace opens it
         self._tmp = tempfile.TemporaryDirectory(prefix="sgpgrid-")
         return Path(self._tmp.name) / "workspace.zarr"
 

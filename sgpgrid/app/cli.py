@@ -1,125 +1,266 @@
-"""``sgpgrid`` command line: a thin shell over :mod:`sgpgrid.app.runner` and the API.
+"""The ``sgpgrid`` command line: the parser and its help texts, and :func:`main`.
 
-Exit status: 0 on success, 2 on bad input (config, store, pose) or a store another process is
-writing, 1 from ``verify`` when the store is damaged, 130 when interrupted (finished chunks are
-kept; run the same command again to resume).
+The commands themselves are in :mod:`sgpgrid.app.commands`. Nothing here imports Numba,
+SciPy, Zarr, Matplotlib or Dask, so ``sgpgrid --help`` (and a mistyped option) answers at
+once; each command imports what it needs when it runs.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+from argparse import SUPPRESS
 from pathlib import Path
 
 from sgpgrid.errors import SgpgridError
 
+PROGRAM = "sgpgrid"
+OBJECTIVES = ("clearance", "length")  # sgpgrid.planning.objective.OBJECTIVES (tested to agree)
+
+DESCRIPTION = """\
+Map the singularity-free workspace of a Stewart-Gough platform on a grid of poses, measure
+its volume (the paper's Tables 1-3) and plan motions that cross no singularity.
+
+A run configuration, a YAML file (see configs/), names the mechanism, the grid and an
+output directory. The cell data go into OUTPUT/workspace.zarr, the workspace store; the
+reports (volume.json, figures, plan.csv ...) beside it. Every stage resumes where an
+interrupted run stopped: run the same command again."""
+
+EPILOG = """\
+examples:
+  sgpgrid run configs/quick.yaml                 every stage of a config
+  sgpgrid info results/quick/workspace.zarr      what a store holds
+  sgpgrid plan configs/path_planning.yaml --start -0.3 1.2 1.4 -27 9 -9 \\
+               --goal -0.6 0.6 0.9 -9 -54 0      a path between two poses
+  sgpgrid verify --repair results/quick/workspace.zarr
+
+exit status:
+  0    success
+  1    `sgpgrid verify STORE` found damage
+  2    bad input (config, store, pose, option), or another process is writing the store
+  130  interrupted (finished chunks are kept: run the same command to resume)
+
+`sgpgrid COMMAND --help` shows a command's arguments and an example."""
+
 _POSE = {"nargs": 6, "type": float, "metavar": ("X", "Y", "Z", "ALPHA", "BETA", "GAMMA")}
+_CONFIG_HELP = "a run configuration (YAML file; see configs/)"
+_TARGET_HELP = "a run configuration (YAML file), or a workspace store (directory)"
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sgpgrid", description=__doc__.splitlines()[0])
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Descriptions and examples as written (line breaks kept); option help in a column
+    wide enough for the longest command name."""
+
+    def __init__(self, prog: str):
+        super().__init__(prog, max_help_position=28)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``sgpgrid`` argument parser, with every command and its help."""
+    parser = argparse.ArgumentParser(
+        prog=PROGRAM,
+        usage="%(prog)s [-h] [--version] COMMAND [ARGUMENTS]",
+        description=DESCRIPTION,
+        formatter_class=_Formatter,
+    )
     parser.add_argument("--version", action="version", version=_version())
-    sub = parser.add_subparsers(dest="command", required=True)
+    # the commands are listed in the epilog (one line each), not as a positional argument
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", help=SUPPRESS)
+    _run_command(sub)
     _stage_commands(sub)
-    _planning_commands(sub)
-    p = sub.add_parser("info", help="describe a workspace store")
-    p.add_argument("store", type=Path)
+    _plan_command(sub)
+    _assembly_command(sub)
+    _info_command(sub)
     _verify_command(sub)
+    width = max(len(name) for name in sub.choices)
+    listing = [f"  {c.dest:<{width}}  {c.help}" for c in sub._choices_actions]
+    parser.epilog = "commands:\n" + "\n".join(listing) + "\n\n" + EPILOG
     return parser
 
 
-def _verify_command(sub) -> None:
-    p = sub.add_parser(
-        "verify",
-        help="check a store's arrays, chunks and records; list the damage",
-        description="Check every array, chunk and record of a workspace store: chunk files "
-        "present where the records say data is, every chunk's checksum, cell counts against "
-        "the records. Exit 0 if intact, 1 if damaged. With --repair, the damaged chunks and "
-        "the stages depending on them are marked for recomputation: the next `sgpgrid run` "
-        "redoes exactly those.",
+def _command(sub, name: str, summary: str, description: str, example: str):
+    return sub.add_parser(
+        name,
+        prog=f"{PROGRAM} {name}",  # not the top parser's usage line
+        help=summary,
+        description=f"{summary[0].upper()}{summary[1:]}.\n\n{description}",
+        epilog=f"example:\n  {example}",
+        formatter_class=_Formatter,
     )
-    p.add_argument("store", type=Path, help="a workspace store (directory)")
-    p.add_argument("--repair", action="store_true", help="mark the damage for recomputation")
-    p.add_argument(
-        "--quick", action="store_true", help="records and chunk presence only (reads no chunk)"
-    )
-    p.add_argument("--workers", type=_positive, default=None, help="threads for reading")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _common(p) -> None:
-    p.add_argument(
+def _execution_options(p) -> None:
+    group = p.add_argument_group("execution")
+    group.add_argument(
         "--workers",
         type=_positive,
         default=None,
-        help="threads (default: NUMBA_NUM_THREADS or the cores)",
+        metavar="N",
+        help="threads to compute with (default: NUMBA_NUM_THREADS, or every core)",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.add_argument(
+    group.add_argument("--quiet", action="store_true", help="show no progress bars")
+    group.add_argument(
         "--dask",
         metavar="ADDRESS",
         default=None,
-        help="run chunks on the Dask scheduler at ADDRESS ('local' starts one)",
+        help="compute the chunks on the Dask scheduler at ADDRESS ('local' starts one here); "
+        "the store must be reachable from its workers",
     )
-    p.add_argument(
+    group.add_argument(
         "--wait",
         type=float,
         default=0.0,
         metavar="SECONDS",
-        help="if another process is writing the store, wait up to SECONDS for it (default 0)",
+        help="if another process is writing the store, wait up to SECONDS for it to finish "
+        "(default: 0, fail at once)",
     )
+
+
+def _run_command(sub) -> None:
+    p = _command(
+        sub,
+        "run",
+        "run every stage of a config and write its results",
+        "Runs the stages the config lists (by default evaluate, label, volume and figures; "
+        "plan and\nassembly when it has those sections) and writes summary.json into its "
+        "output directory.\nStages already complete are kept; damage found in the store is "
+        "recomputed first.",
+        "sgpgrid run configs/quick.yaml",
+    )
+    p.add_argument("config", metavar="CONFIG", help=_CONFIG_HELP, type=Path)
+    _execution_options(p)
 
 
 def _stage_commands(sub) -> None:
-    p = sub.add_parser("run", help="run every stage of a config and write its results")
-    p.add_argument("config", type=Path, help="a run configuration (YAML; see configs/)")
-    _common(p)
-    p = sub.add_parser("evaluate", help="stage 1: evaluate the cell states into the store")
-    p.add_argument("config", type=Path, help="a run configuration (YAML; see configs/)")
-    p.add_argument("--no-skip", action="store_true", help="do not skip chunks by leg bounds")
-    _common(p)
-    p = sub.add_parser("label", help="stage 2: label the face-connected components")
-    p.add_argument("target", type=Path, help="a config file or a workspace store")
-    _common(p)
-    p = sub.add_parser(
-        "clearance", help="stage 3: every cell's distance to its component's boundary"
+    stages = (
+        (
+            "evaluate",
+            "compute every cell's state into the store (stage 1)",
+            "A cell's state is +1 or -1, the sign of det B at its node (the aspect), or 0 "
+            "outside the\nleg limits (docs/model.md section 4.3). Given a config, creates its "
+            "store; given a store,\nfinishes an interrupted evaluation.",
+            "sgpgrid evaluate configs/quick.yaml",
+        ),
+        (
+            "label",
+            "find the connected components of each aspect (stage 2)",
+            "Labels the face-connected components of the evaluated cells, largest first "
+            "(docs/model.md\nsection 6.2); needs a complete evaluation.",
+            "sgpgrid label results/quick/workspace.zarr",
+        ),
+        (
+            "clearance",
+            "compute every cell's distance to its component's boundary (stage 3)",
+            "The clearance, in cell widths, is what the planner's objective penalises "
+            "(docs/model.md\nsection 8); needs a complete evaluation.",
+            "sgpgrid clearance results/quick/workspace.zarr",
+        ),
     )
-    p.add_argument("target", type=Path, help="a config file or a workspace store")
-    _common(p)
+    for name, summary, description, example in stages:
+        p = _command(sub, name, summary, description, example)
+        p.add_argument("target", metavar="CONFIG|STORE", help=_TARGET_HELP, type=Path)
+        if name == "evaluate":
+            p.add_argument(
+                "--no-skip",
+                action="store_true",
+                help="evaluate every chunk, also those interval bounds put wholly outside "
+                "the leg limits (the result is the same, only slower)",
+            )
+        _execution_options(p)
 
 
-def _planning_commands(sub) -> None:
-    p = sub.add_parser(
+def _plan_command(sub) -> None:
+    p = _command(
+        sub,
         "plan",
-        help="plan a singularity-free path (runs the stages the store lacks)",
-        description="Plan a smooth singularity-free path between two poses of one component "
-        "and write plan.csv, plan.json and figures (paper Figs. 7 and 9) into the config's "
-        "output directory. Evaluation, labelling and clearance run first if the store lacks them.",
+        "plan a singularity-free path between two poses",
+        "Plans a smooth path between two poses of one connected component, checked densely "
+        "to cross\nno singularity, and prints what it found. Writes plan.csv, plan.json and "
+        "figures (paper\nFigs. 7 and 9) into the config's output directory. Runs evaluate, "
+        "label and clearance\nfirst if the store lacks them. Poses are X Y Z ALPHA BETA "
+        "GAMMA, the angles in degrees.",
+        "sgpgrid plan configs/path_planning.yaml --start -0.3 1.2 1.4 -27 9 -9 \\\n"
+        "               --goal -0.6 0.6 0.9 -9 -54 0",
     )
-    p.add_argument("config", type=Path, help="a run configuration (YAML; see configs/)")
-    p.add_argument("--start", help="start pose, angles in degrees (default: the config's)", **_POSE)
-    p.add_argument("--goal", help="goal pose, angles in degrees (default: the config's)", **_POSE)
-    p.add_argument("--seed", type=int, default=None, help="roadmap seed (default: the config's)")
-    p.add_argument(
+    p.add_argument("config", metavar="CONFIG", help=_CONFIG_HELP, type=Path)
+    query = p.add_argument_group("query (default: the config's plan: section)")
+    query.add_argument("--start", help="the start pose", **_POSE)
+    query.add_argument("--goal", help="the goal pose", **_POSE)
+    query.add_argument("--seed", type=int, default=None, help="seed of the roadmap's samples")
+    query.add_argument(
         "--time-limit",
         type=float,
         default=None,
-        help="seconds to improve the path after the first one (0: the first path)",
+        metavar="SECONDS",
+        help="seconds to improve the path after the first one (0: keep the first path)",
     )
-    p.add_argument("--no-cost", action="store_true", help="shortest path, no clearance penalty")
-    _common(p)
-    p = sub.add_parser(
+    query.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        default=None,
+        help="what the path minimises: 'clearance' (length plus a penalty near the "
+        "boundary, the paper's cost) or 'length' alone",
+    )
+    _execution_options(p)
+
+
+def _assembly_command(sub) -> None:
+    p = _command(
+        sub,
         "assembly",
-        help="move to another assembly mode of a pose's legs without a singularity",
-        description="List the other direct-kinematics solutions of a pose's legs and plan a "
-        "singularity-free motion to the nearest reachable one (or --target); writes "
-        "assembly.csv, assembly.json, assembly_modes.json and a figure like the paper's Fig. 8.",
+        "move to another assembly mode without crossing a singularity",
+        "Lists the other direct-kinematics solutions (assembly modes) of a pose's legs and "
+        "plans a\nsingularity-free motion to the nearest reachable one, or to --target "
+        "(paper Eq. 22).\nWrites assembly.csv, assembly.json, assembly_modes.json and a "
+        "figure like the paper's\nFig. 8. Poses are X Y Z ALPHA BETA GAMMA, the angles in "
+        "degrees.",
+        "sgpgrid assembly configs/path_planning.yaml --pose 0.3 0.9 0.4 -90 -45 45",
     )
-    p.add_argument("config", type=Path, help="a run configuration (YAML; see configs/)")
-    p.add_argument("--pose", help="the pose, angles in degrees (default: the config's)", **_POSE)
-    p.add_argument("--target", help="the mode to reach, angles in degrees", **_POSE)
-    _common(p)
+    p.add_argument("config", metavar="CONFIG", help=_CONFIG_HELP, type=Path)
+    query = p.add_argument_group("query (default: the config's assembly: section)")
+    query.add_argument("--pose", help="the pose whose legs are kept", **_POSE)
+    query.add_argument("--target", help="the assembly mode to reach", **_POSE)
+    _execution_options(p)
+
+
+def _info_command(sub) -> None:
+    p = _command(
+        sub,
+        "info",
+        "show what a workspace store holds",
+        "Prints the store's mechanism, grid and chunks, a table of its stages (complete or "
+        "not, their\nfigures and seconds) and one of its volumes per aspect, and checks its "
+        "records against its\nchunk files (`sgpgrid verify STORE` also reads every chunk). "
+        "Writes nothing.",
+        "sgpgrid info results/quick/workspace.zarr",
+    )
+    p.add_argument("store", metavar="STORE", help="a workspace store (directory)", type=Path)
+    p.add_argument("--json", action="store_true", help="print one JSON record, for programs")
+
+
+def _verify_command(sub) -> None:
+    p = _command(
+        sub,
+        "verify",
+        "check a store for damage, and repair it",
+        "Checks every array, chunk and record of a workspace store: the chunk files the "
+        "records say\nhold data, every chunk's checksum, the cell counts against the "
+        "records. Exits 0 if intact,\n1 if damaged. With --repair, the damaged chunks and "
+        "the stages depending on them are\nmarked for recomputation: the next "
+        "`sgpgrid run CONFIG` redoes exactly those.",
+        "sgpgrid verify --repair results/quick/workspace.zarr",
+    )
+    p.add_argument("store", metavar="STORE", help="a workspace store (directory)", type=Path)
+    p.add_argument("--repair", action="store_true", help="mark the damage for recomputation")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="check records and chunk presence only (reads no chunk)",
+    )
+    p.add_argument(
+        "--workers", type=_positive, default=None, metavar="N", help="threads for reading"
+    )
+    p.add_argument("--quiet", action="store_true", help="show no progress bar")
 
 
 def _positive(text: str) -> int:
@@ -135,167 +276,29 @@ def _positive(text: str) -> int:
 def _version() -> str:
     from sgpgrid._version import __version__
 
-    return f"sgpgrid {__version__}"
-
-
-def _client(address):
-    if address is None:
-        return None
-    from distributed import Client
-
-    try:
-        return Client() if address == "local" else Client(address, timeout="10s")
-    except OSError as exc:
-        raise SgpgridError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    return f"{PROGRAM} {__version__}"
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    """Run the command line ``argv`` (default: ``sys.argv[1:]``); the exit status."""
+    args = build_parser().parse_args(argv)
     try:
-        return _dispatch(args)
+        from sgpgrid.app.commands import dispatch
+
+        return dispatch(args)
     except SgpgridError as exc:
-        print(f"sgpgrid: error: {exc}", file=sys.stderr)
+        print(f"{PROGRAM}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # a read-only or full disk, a name too long: the system's words
         where = f" ({exc.filename})" if exc.filename else ""
-        print(f"sgpgrid: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        print(f"{PROGRAM}: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(
-            "sgpgrid: interrupted; finished chunks are kept, run the same command to resume",
+            f"{PROGRAM}: interrupted; finished chunks are kept, run the same command to resume",
             file=sys.stderr,
         )
         return 130
-
-
-def _dispatch(args) -> int:
-    from sgpgrid.app import runner
-    from sgpgrid.app.config import load_config
-    from sgpgrid.store.lock import waiting
-    from sgpgrid.workspace import open_workspace
-
-    if args.command == "info":
-        from sgpgrid.stages.verify import verify
-
-        workspace = open_workspace(args.store)
-        print(workspace)
-        print(json.dumps(workspace.stages, indent=2))
-        found = verify(workspace, checksums=False, progress=False)
-        if found.intact:
-            print("records and chunk files: consistent (`sgpgrid verify` reads every chunk)")
-        else:
-            print(found.report(limit=5))
-            print(f"run `sgpgrid verify --repair {args.store}`, then the config again")
-        return 0
-    if args.command == "verify":
-        return _verify(args)
-    options = {"workers": args.workers, "progress": not args.quiet, "client": _client(args.dask)}
-    target = args.target if args.command in ("label", "clearance") else args.config
-    store = target if target.is_dir() else load_config(target).store_path
-    with waiting(args.wait):  # every stage takes the store's writer lock, waiting this long
-        runner.repair_damage(store, log=lambda line: print(f"sgpgrid: {line}", file=sys.stderr))
-        return _write_command(args, options)
-
-
-def _write_command(args, options) -> int:
-    from sgpgrid.app import runner
-    from sgpgrid.app.config import load_config
-    from sgpgrid.stages.clearance import clearance
-    from sgpgrid.stages.label import label_workspace
-    from sgpgrid.workspace import open_workspace
-
-    if args.command in ("label", "clearance") and args.target.is_dir():
-        workspace = open_workspace(args.target)
-        stage = label_workspace if args.command == "label" else clearance
-        stage(workspace, **options)
-        print(f"{args.command} of {workspace.path}: {workspace.stages[args.command]}")
-        return 0
-    if args.command == "plan":
-        return _plan(args, options)
-    if args.command == "assembly":
-        return _assembly(args, options)
-    config = load_config(args.config if args.command not in ("label", "clearance") else args.target)
-    if args.command == "evaluate":
-        workspace = runner.evaluate_config(config, skip=not args.no_skip, **options)
-        print(f"evaluated {workspace.path}: {workspace.stages['evaluate']}")
-    elif args.command == "label":
-        workspace = runner.label_config(config, **options)
-        print(f"labelled {workspace.path}: {workspace.stages['label']}")
-    elif args.command == "clearance":
-        workspace = runner.clearance_config(config, **options)
-        print(f"clearance of {workspace.path}: {workspace.stages['clearance']}")
-    else:
-        result = runner.run_config(config, **options)
-        print(f"results of {config.name!r} in {config.output}:")
-        for path in result.files:
-            print(f"  {path}")
-    return 0
-
-
-def _verify(args) -> int:
-    """``sgpgrid verify``: exit 0 if intact, 1 if damaged (after repairing, with --repair)."""
-    from sgpgrid.stages.verify import repair, verify
-    from sgpgrid.workspace import open_workspace
-
-    workspace = open_workspace(args.store)
-    found = verify(
-        workspace, checksums=not args.quick, workers=args.workers, progress=not args.quiet
-    )
-    print(found.report())
-    if args.repair and not found.intact:
-        for line in repair(workspace, found.damage):
-            print(f"  repaired: {line}")
-        print("run the store's config again (`sgpgrid run CONFIG`) to recompute")
-    return 0 if found.intact else 1
-
-
-def _poses(args, names) -> dict:
-    """The poses given on the command line (degrees), in radians, by option name."""
-    from sgpgrid.app.config import pose_from_degrees
-
-    return {
-        name: pose_from_degrees(list(value), f"--{name}", "command line")
-        for name in names
-        if (value := getattr(args, name)) is not None
-    }
-
-
-def _plan(args, options) -> int:
-    """``sgpgrid plan``: the config's query, overridden by the command line."""
-    from dataclasses import replace
-
-    from sgpgrid.app import runner
-    from sgpgrid.app.config import PlanConfig, load_config
-
-    config = load_config(args.config)
-    settings = config.plan or PlanConfig()
-    changes = {"cost": False} if args.no_cost else {}
-    changes.update(_poses(args, ("start", "goal")))
-    if args.seed is not None:
-        changes["seed"] = args.seed
-    if args.time_limit is not None:
-        if not args.time_limit >= 0:
-            raise SgpgridError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")
-        changes["time_limit"] = args.time_limit
-    config = replace(config, plan=replace(settings, **changes))
-    files = runner.plan_config(config, **options)
-    print(f"plan of {config.name!r} in {config.output}:")
-    for path in files:
-        print(f"  {path}")
-    return 0
-
-
-def _assembly(args, options) -> int:
-    """``sgpgrid assembly``: the config's (or the command line's) assembly-mode change."""
-    from sgpgrid.app import runner
-    from sgpgrid.app.config import load_config
-
-    config = load_config(args.config)
-    files = runner.assembly_config(config, **options, **_poses(args, ("pose", "target")))
-    print(f"assembly-mode change of {config.name!r} in {config.output}:")
-    for path in files:
-        print(f"  {path}")
-    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -20,16 +20,19 @@ from sgpgrid import paper
 from sgpgrid.app.yaml_loader import Refused, parse_yaml, yaml_message
 from sgpgrid.errors import ConfigError, GridError, MechanismError
 from sgpgrid.model import Mechanism
+from sgpgrid.planning.objective import OBJECTIVES
 from sgpgrid.workspace import AXES, Grid
 from sgpgrid.workspace.grid import cell_count_problem, short_repr
 
 PRESETS = {"paper33": Mechanism.paper}
-STAGES = ("evaluate", "label", "clearance", "volume", "figures", "plan", "assembly")
+# the stages of a run besides the store's own (those come from the stage registry), and the
+# stages each needs earlier in the list when both are listed
+REPORT_STAGES = {"volume": ("label",), "figures": ("evaluate",), "plan": (), "assembly": ()}
 DEFAULT_STAGES = ("evaluate", "label", "volume", "figures")  # `stages` omitted
 MAX_NODES = 100_000  # per axis; far beyond any grid that fits a disk, and safe from overflow
 _TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages", "plan", "assembly"}
-_ASSEMBLY_KEYS = {"pose", "target", "seed", "time_limit", "cost"}
-_PLAN_KEYS = {"start", "goal", "seed", "time_limit", "cost", "clearance_weight"}
+_ASSEMBLY_KEYS = {"pose", "target", "seed", "time_limit", "objective"}
+_PLAN_KEYS = {"start", "goal", "seed", "time_limit", "objective", "clearance_weight"}
 _MECH_KEYS = {"preset", "base", "platform", "leg_limits", "name"}
 _GRID_KEYS = set(AXES) | {"n", "orientation"}
 ANGLE_LIMITS = {"alpha": 180, "beta": 90, "gamma": 180}  # degrees: one turn, beta half of one
@@ -50,16 +53,18 @@ class PlanConfig:
     seed : int
     time_limit : float
         Seconds of improvement after the first path (0 = the first path).
-    cost : bool
-        Penalise low clearance (the paper's costing) or plan by length alone.
+    objective : {"clearance", "length"}
+        What the planner minimises: length plus a penalty for low clearance (the paper's
+        cost, docs/model.md section 9.2) or length alone.
     clearance_weight : float
+        The penalty's weight ``w`` (docs/model.md section 9.2).
     """
 
     start: tuple[float, ...] | None = None
     goal: tuple[float, ...] | None = None
     seed: int = 0
     time_limit: float = 1.0
-    cost: bool = True
+    objective: str = "clearance"
     clearance_weight: float = 2.0
 
 
@@ -74,7 +79,7 @@ class AssemblyConfig:
     target: tuple[float, ...] | None = None
     seed: int = 0
     time_limit: float = 1.0
-    cost: bool = True
+    objective: str = "clearance"
 
 
 @dataclass(frozen=True)
@@ -95,6 +100,24 @@ class Config:
         Stages ``sgpgrid run`` executes, in order.
     source : str
         Where the config came from (file path or ``"<api>"``), for messages.
+    plan : PlanConfig or None
+        The ``plan:`` section (the ``plan`` stage's query).
+    assembly : AssemblyConfig or None
+        The ``assembly:`` section (the ``assembly`` stage's query).
+
+    Examples
+    --------
+    Usually read from YAML by :func:`load_config`; built directly it takes the model's own
+    types (angles in radians here, degrees only in YAML):
+
+    >>> from pathlib import Path
+    >>> from sgpgrid import Config, Grid, Mechanism, paper
+    >>> grid = Grid(*zip(*paper.TABLE2_BOUNDS), 5)
+    >>> config = Config("demo", Mechanism.paper(), grid, output=Path("out"), stages=("evaluate",))
+    >>> config.store_path
+    PosixPath('out/workspace.zarr')
+    >>> config.grid.shape, config.stages
+    ((5, 5, 5, 5, 5, 5), ('evaluate',))
     """
 
     name: str
@@ -123,7 +146,42 @@ def load_config(path: str | Path) -> Config:
     ------
     ConfigError
         With the file, the key (or line) and what is wrong, on one line.
+
+    Examples
+    --------
+    Angles are degrees in YAML and radians in the resolved :class:`Config`:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from sgpgrid import load_config
+    >>> text = '''
+    ... name: quick
+    ... mechanism: {preset: paper33}
+    ... grid: {x: [-3, 3], y: [-3, 3], z: [0, 2], alpha: [-30, 30], beta: [-30, 30],
+    ...        gamma: [-30, 30], n: 5}
+    ... stages: [evaluate, label, volume]
+    ... '''
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = (Path(tmp) / "quick.yaml").write_text(text)
+    ...     config = load_config(Path(tmp) / "quick.yaml")
+    >>> config.name, config.grid.shape, config.stages
+    ('quick', (5, 5, 5, 5, 5, 5), ('evaluate', 'label', 'volume'))
+    >>> round(config.grid.upper[3], 6)
+    0.523599
+
+    A mistake names the key:
+
+    >>> from sgpgrid import SgpgridError
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = (Path(tmp) / "bad.yaml").write_text(text.replace("n: 5", "n: 1"))
+    ...     try:
+    ...         load_config(Path(tmp) / "bad.yaml")
+    ...     except SgpgridError as error:
+    ...         print(type(error).__name__, "grid.n" in str(error))
+    ConfigError True
     """
+    if not isinstance(path, str | os.PathLike):
+        raise ConfigError(f"a config path must be a str or Path, got {type(path).__name__}")
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -236,16 +294,28 @@ def _system_directory(output: str) -> str | None:
     return None
 
 
+def stage_needs() -> dict[str, tuple[str, ...]]:
+    """Every stage a run can list, with the stages it needs before it: the store's stages
+    (from the stage registry, in its order) and the report stages."""
+    from sgpgrid.stages import registry
+
+    return {**{s.name: s.depends for s in registry.specs()}, **REPORT_STAGES}
+
+
 def _stages(data: dict, plan, assembly, err: _Errors) -> list[str]:
     default = [*DEFAULT_STAGES, *(["plan"] if plan else []), *(["assembly"] if assembly else [])]
     stages = data.get("stages", default)
+    needs = stage_needs()
     if not isinstance(stages, list) or not all(isinstance(s, str) for s in stages):
-        raise err("stages", f"must be a list of stage names from {list(STAGES)}")
+        raise err("stages", f"must be a list of stage names from {list(needs)}")
     for s in stages:
-        if s not in STAGES:
-            raise err("stages", f"unknown stage {short_repr(s)}; choose from {list(STAGES)}")
-    if len(set(stages)) != len(stages) or stages != sorted(stages, key=STAGES.index):
-        raise err("stages", f"each stage at most once, in the order {list(STAGES)}")
+        if s not in needs:
+            raise err("stages", f"unknown stage {short_repr(s)}; choose from {list(needs)}")
+    for i, s in enumerate(stages):
+        late = [d for d in needs[s] if d in stages[i:]]
+        if s in stages[:i] or late:
+            why = f"{s!r} is listed twice" if s in stages[:i] else f"{s!r} needs {late[0]!r}"
+            raise err("stages", f"each stage at most once, in the order of their needs ({why})")
     if "plan" in stages and (plan is None or plan.start is None or plan.goal is None):
         raise err("plan", "the plan stage needs a plan: section with start and goal")
     if "assembly" in stages and (assembly is None or assembly.pose is None):
@@ -262,9 +332,9 @@ def _assembly(data, err: _Errors) -> AssemblyConfig:
         for key in ("pose", "target")
         if key in data
     }
-    query = _plan({k: data[k] for k in ("seed", "time_limit", "cost") if k in data}, err)
+    query = _plan({k: data[k] for k in ("seed", "time_limit", "objective") if k in data}, err)
     return AssemblyConfig(
-        poses.get("pose"), poses.get("target"), query.seed, query.time_limit, query.cost
+        poses.get("pose"), poses.get("target"), query.seed, query.time_limit, query.objective
     )
 
 
@@ -282,13 +352,15 @@ def _plan(data, err: _Errors) -> PlanConfig:
     time_limit = _number(data.get("time_limit", 1.0), "plan.time_limit", err)
     if time_limit < 0:
         raise err("plan.time_limit", f"must be >= 0 seconds, got {time_limit}")
-    cost = data.get("cost", True)
-    if not isinstance(cost, bool):
-        raise err("plan.cost", f"must be true or false, got {short_repr(cost)}")
+    objective = data.get("objective", "clearance")
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
+        raise err(
+            "plan.objective", f"must be one of {list(OBJECTIVES)}, got {short_repr(objective)}"
+        )
     weight = _number(data.get("clearance_weight", 2.0), "plan.clearance_weight", err)
     if weight < 0:
         raise err("plan.clearance_weight", f"must be >= 0, got {weight}")
-    return PlanConfig(poses.get("start"), poses.get("goal"), seed, time_limit, cost, weight)
+    return PlanConfig(poses.get("start"), poses.get("goal"), seed, time_limit, objective, weight)
 
 
 class _Errors:

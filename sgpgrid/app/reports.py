@@ -1,6 +1,7 @@
-"""The analysis stages of a run: volumes (paper Tables 1-3) and figures, from the store.
+"""The report stages of a run, written into its output directory: volumes (paper Tables 1-3),
+figures (Figs. 5-6), a plan (Figs. 7 and 9) and an assembly-mode change (Fig. 8).
 
-Both only read the workspace, except that ``volume`` keeps its position projection in the
+They only read the workspace, except that ``volume`` keeps its position projection in the
 store (``projection``, 4 x nx x ny x nz uint8) so that ``figures`` need not recompute it.
 """
 
@@ -8,20 +9,28 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sgpgrid.analysis import PositionMasks, bounded_volume_of, grid_summary, position_masks
-from sgpgrid.stages.label.projection import read_projection, write_projection
+from sgpgrid.errors import StoreDamagedError, StoreError
+from sgpgrid.stages.label.projection import GROUP, write_projection
+from sgpgrid.stages.registry import require_complete
 from sgpgrid.store import Execution, writer_lock
 from sgpgrid.workspace import Workspace
 
+if TYPE_CHECKING:
+    from sgpgrid.planning import Plan
 
-def volume_report(workspace: Workspace, output: Path, execution: Execution) -> list:
+
+def volume_report(
+    workspace: Workspace, output: Path, *, workers=None, progress=True, client=None
+) -> list:
     """Write ``volume.json`` and ``volume.md`` for a labelled workspace; return the paths."""
-    workspace.require_complete("label", "run the `label` stage first")
+    require_complete(workspace, "label", "volume")
     positive, negative, masks = bounded_volume_of(
-        workspace, workers=execution.workers, progress=execution.progress, client=execution.client
+        workspace, workers=workers, progress=progress, client=client
     )
     _save_projection(workspace, masks)
     grid = workspace.grid
@@ -93,20 +102,29 @@ def _save_projection(workspace: Workspace, masks: PositionMasks) -> None:
 
 
 def load_projection(workspace: Workspace, execution: Execution) -> PositionMasks:
-    """The position projection saved in the store, or computed now."""
-    stack = read_projection(workspace.group)
-    if stack is not None:
-        return PositionMasks(*stack, cell_volume=workspace.grid.cell_volume)
-    return position_masks(
-        workspace, workers=execution.workers, progress=execution.progress, client=execution.client
-    )
+    """The position projection saved in the store (by the labelling or by
+    :func:`volume_report`), or computed now."""
+    try:
+        saved = workspace.array(GROUP)
+    except StoreDamagedError:  # a damaged projection is reported, not recomputed silently
+        raise
+    except StoreError:  # none saved
+        return position_masks(
+            workspace,
+            workers=execution.workers,
+            progress=execution.progress,
+            client=execution.client,
+        )
+    return PositionMasks(*saved[...].astype(bool), cell_volume=workspace.grid.cell_volume)
 
 
-def figure_report(workspace: Workspace, output: Path, title: str, execution: Execution) -> list:
+def figure_report(
+    workspace: Workspace, output: Path, title: str, *, workers=None, progress=True, client=None
+) -> list:
     """Write the position-workspace figures (paper Figs. 5-6) as PNG; return the paths."""
     from sgpgrid.analysis import figures
 
-    masks = load_projection(workspace, execution)
+    masks = load_projection(workspace, Execution(workers, progress, client))
     named = {"positive aspect": masks.positive, "negative aspect": masks.negative}
     if workspace.stage_complete("label"):
         named = {
@@ -123,20 +141,43 @@ def figure_report(workspace: Workspace, output: Path, title: str, execution: Exe
     ]
 
 
-def plan_report(workspace: Workspace, output: Path, settings, start, goal, *, title: str) -> list:
+def plan_report(
+    workspace: Workspace,
+    output: Path,
+    settings,
+    start,
+    goal,
+    *,
+    title: str,
+    workers=None,
+    progress=True,
+    client=None,
+) -> tuple[Plan, list]:
     """Plan ``start -> goal`` with ``settings``; write plan.csv, plan.json and the figures.
 
     Besides the plan itself (paper Fig. 7: task space, joint space, det B), the same query
-    planned by length alone is drawn beside it (paper Fig. 9) when the plan is costed.
+    planned by length alone is drawn beside it (paper Fig. 9) when the objective is the
+    clearance one.
+
+    Returns
+    -------
+    plan : Plan
+    files : list of Path
     """
     from sgpgrid.planning import figures, plan
 
-    options = {"seed": settings.seed, "time_limit": settings.time_limit}
+    options = {
+        "seed": settings.seed,
+        "time_limit": settings.time_limit,
+        "workers": workers,
+        "progress": progress,
+        "client": client,
+    }
     result = plan(
         workspace,
         start,
         goal,
-        cost=settings.cost,
+        objective=settings.objective,
         clearance_weight=settings.clearance_weight,
         **options,
     )
@@ -144,21 +185,40 @@ def plan_report(workspace: Workspace, output: Path, settings, start, goal, *, ti
     files = [result.to_csv(output / "plan.csv"), result.to_json(output / "plan.json")]
     label = f"{title}: first path {result.first_path_seconds:.3g} s, {result.seconds:.3g} s in all"
     files.append(figures.trajectory_figure(result, output / "plan.png", title=label))
-    if settings.cost:
-        uncosted = plan(workspace, start, goal, cost=False, **options)
+    if settings.objective == "clearance":
+        by_length = plan(workspace, start, goal, objective="length", **options)
         files.append(
             figures.costing_figure(
                 result,
-                uncosted,
+                by_length,
                 output / "plan_costing.png",
                 title=f"{title}: det B, costed against uncosted (paper Fig. 9)",
             )
         )
-    return files
+    return result, files
 
 
-def assembly_report(workspace, output: Path, settings, pose, target, *, title: str) -> list:
-    """Plan an assembly-mode change; write assembly.csv, .json, the modes and Fig. 8."""
+def assembly_report(
+    workspace,
+    output: Path,
+    settings,
+    pose,
+    target,
+    *,
+    title: str,
+    workers=None,
+    progress=True,
+    client=None,
+) -> tuple[Plan, list, list]:
+    """Plan an assembly-mode change; write assembly.csv, .json, the modes and Fig. 8.
+
+    Returns
+    -------
+    plan : Plan
+    modes : list of AssemblyMode
+        Every other direct-kinematics solution of the pose's legs.
+    files : list of Path
+    """
     from sgpgrid.planning import assembly_modes, figures, plan_assembly_change
 
     modes = assembly_modes(workspace, pose)
@@ -168,7 +228,10 @@ def assembly_report(workspace, output: Path, settings, pose, target, *, title: s
         target,
         seed=settings.seed,
         time_limit=settings.time_limit,
-        cost=settings.cost,
+        objective=settings.objective,
+        workers=workers,
+        progress=progress,
+        client=client,
     )
     output.mkdir(parents=True, exist_ok=True)
     listing = [
@@ -190,9 +253,10 @@ def assembly_report(workspace, output: Path, settings, pose, target, *, title: s
         f"{title}: assembly-mode change, first path {result.first_path_seconds:.3g} s, "
         f"legs equal at both ends to {spread:.1e}"
     )
-    return [
+    files = [
         result.to_csv(output / "assembly.csv"),
         result.to_json(output / "assembly.json"),
         modes_path,
         figures.trajectory_figure(result, output / "assembly.png", title=label),
     ]
+    return result, modes, files

@@ -1,6 +1,9 @@
-"""Run a configuration: its stages on the store, then its analyses and reports.
+"""Run a configuration: its store stages (from the stage registry), then its reports.
 
-The CLI is a thin shell over these functions; library users call the same ones.
+The command line is a shell over these functions; library users call the same ones. A
+config's ``stages`` list names store stages (``evaluate``, ``label``, ``clearance`` and any
+other registered stage, run through :mod:`sgpgrid.stages.pipeline`) and report stages
+(``volume``, ``figures``, ``plan``, ``assembly``, written by :mod:`sgpgrid.app.reports`).
 """
 
 from __future__ import annotations
@@ -15,20 +18,40 @@ import numpy as np
 from sgpgrid.app.config import AssemblyConfig, Config, PlanConfig
 from sgpgrid.errors import ConfigError, StoreError
 from sgpgrid.planning.checks import checked_pose
-from sgpgrid.stages.clearance import clearance
-from sgpgrid.stages.label import label_workspace
-from sgpgrid.stages.pipeline import build_workspace
-from sgpgrid.store import Execution, writer_lock
+from sgpgrid.stages import registry
+from sgpgrid.stages.pipeline import build_workspace, run_stage
+from sgpgrid.store import writer_lock
 from sgpgrid.workspace import Workspace, open_workspace
 
 
 @dataclass
+class StageOutput:
+    """What one report stage wrote: its files, and the plan when it planned one.
+
+    Attributes
+    ----------
+    files : list of Path
+    plan : Plan or None
+        The plan of a ``plan`` or ``assembly`` stage.
+    modes : list or None
+        The assembly modes an ``assembly`` stage listed
+        (:func:`~sgpgrid.planning.assembly_modes`).
+    """
+
+    files: list[Path] = field(default_factory=list)
+    plan: object = None
+    modes: list | None = None
+
+
+@dataclass
 class RunResult:
-    """What a run produced: the store, a summary and the files written."""
+    """What a run produced: the store, a summary, the files written and each report stage's
+    output by stage name."""
 
     workspace: Workspace
     summary: dict = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
+    outputs: dict[str, StageOutput] = field(default_factory=dict)
 
 
 def config_record(config: Config) -> dict:
@@ -44,10 +67,8 @@ def config_record(config: Config) -> dict:
 def workspace_of(config: Config) -> Workspace:
     """The config's existing store; refuses a missing store or one of another config."""
     if not config.store_path.exists():
-        raise StoreError(
-            f"{config.store_path}: no workspace store yet; run `sgpgrid evaluate "
-            f"{config.source}` first"
-        )
+        hint = f"run `sgpgrid evaluate {config.source}` first"
+        raise StoreError(f"{config.store_path}: no workspace store yet; {hint}")
     return Workspace.create(
         config.store_path,
         config.mechanism,
@@ -57,74 +78,110 @@ def workspace_of(config: Config) -> Workspace:
     )
 
 
-def evaluate_config(
-    config: Config, *, workers=None, progress=True, client=None, skip=True
+def stage_config(
+    config: Config, name: str, *, workers=None, progress=True, client=None, skip=True
 ) -> Workspace:
-    """Stage ``evaluate`` of a config (``sgpgrid evaluate``)."""
-    return build_workspace(
-        config.mechanism,
-        config.grid,
-        config.store_path,
-        stages=("evaluate",),
-        chunks=config.chunks,
-        execution=Execution(workers, progress, client),
-        config=config_record(config),
-        skip=skip,
-    )
+    """Run (or resume) the registered store stage ``name`` on the config's store.
+
+    A stage that needs no other (``evaluate``) creates the store; any other needs the store
+    and its dependencies complete (``StageMissingError`` names the command that adds them).
+    ``skip`` is the evaluation's (skip chunks interval bounds put outside the leg limits).
+    """
+    execution = {"workers": workers, "progress": progress, "client": client}
+    if not registry.get(name).depends:
+        return build_workspace(
+            config.mechanism,
+            config.grid,
+            config.store_path,
+            stages=(name,),
+            chunks=config.chunks,
+            skip=skip,
+            config=config_record(config),
+            **execution,
+        )
+    return run_stage(workspace_of(config), name, **execution)
 
 
-def label_config(config: Config, **options) -> Workspace:
-    """Stage ``label`` of a config (``sgpgrid label``); needs a complete evaluation."""
-    workspace = workspace_of(config)
-    label_workspace(workspace, **options)
-    return workspace
-
-
-def clearance_config(config: Config, *, workers=None, progress=True, client=None) -> Workspace:
-    """Stage ``clearance`` of a config (``sgpgrid clearance``); needs a complete evaluation."""
-    workspace = workspace_of(config)
-    clearance(workspace, workers=workers, progress=progress, client=client)
-    return workspace
+def stage_store(store, name: str, *, workers=None, progress=True, client=None, skip=True):
+    """Run (or resume) the registered store stage ``name`` on an existing store (the
+    ``sgpgrid evaluate|label|clearance STORE`` commands); the workspace."""
+    workspace = open_workspace(store)
+    execution = {"workers": workers, "progress": progress, "client": client}
+    if not registry.get(name).depends:  # the store records its definition: resume it
+        return build_workspace(
+            workspace.mechanism,
+            workspace.grid,
+            store,
+            stages=(name,),
+            chunks=workspace.chunks,
+            skip=skip,
+            **execution,
+        )
+    return run_stage(workspace, name, **execution)
 
 
 def prepare_for_planning(config: Config, *, workers=None, progress=True, client=None) -> Workspace:
     """Run whichever of evaluate, label and clearance the config's store still lacks."""
-    execution = Execution(workers, progress, client)
-    workspace = build_workspace(
+    return build_workspace(
         config.mechanism,
         config.grid,
         config.store_path,
+        stages=("evaluate", "label", "clearance"),
         chunks=config.chunks,
-        execution=execution,
+        workers=workers,
+        progress=progress,
+        client=client,
         config=config_record(config),
     )
-    clearance(workspace, workers=workers, progress=progress, client=client)
-    return workspace
 
 
-def plan_config(
-    config: Config, *, workers=None, progress=True, client=None, start=None, goal=None
-) -> list:
-    """Stage ``plan``: the config's query (or ``start``/``goal``), its files and figures."""
-    from sgpgrid.app.reports import plan_report
+def plan_request(config: Config, start=None, goal=None) -> tuple:
+    """The query of a ``plan`` stage: ``start`` and ``goal`` (radians) or the config's,
+    checked against the grid and the leg limits before anything is written.
 
+    Raises
+    ------
+    ConfigError
+        If neither the arguments nor the config give a start and a goal.
+    InvalidPoseError
+        If a pose is outside the grid, the leg limits or on a singularity.
+    """
     settings = config.plan or PlanConfig()
     start = start if start is not None else settings.start
     goal = goal if goal is not None else settings.goal
     if start is None or goal is None:
         raise ConfigError(f"{config.source}: plan: give a start and a goal (or --start, --goal)")
     for name, pose in (("start", start), ("goal", goal)):
-        checked_pose(config, pose, name)  # before any stage runs: nothing written for bad input
+        checked_pose(config, pose, name)
+    return start, goal
+
+
+def plan_config(
+    config: Config, *, workers=None, progress=True, client=None, start=None, goal=None
+) -> StageOutput:
+    """Stage ``plan``: the config's query (or ``start``/``goal``), its files and figures."""
+    from sgpgrid.app.reports import plan_report
+
+    start, goal = plan_request(config, start, goal)  # nothing written for a bad query
     workspace = prepare_for_planning(config, workers=workers, progress=progress, client=client)
-    return plan_report(workspace, config.output, settings, start, goal, title=config.name)
+    settings = config.plan or PlanConfig()
+    plan, files = plan_report(
+        workspace,
+        config.output,
+        settings,
+        start,
+        goal,
+        title=config.name,
+        workers=workers,
+        progress=progress,
+        client=client,
+    )
+    return StageOutput(files, plan=plan)
 
 
-def assembly_config(
-    config: Config, *, workers=None, progress=True, client=None, pose=None, target=None
-) -> list:
-    """Stage ``assembly``: an assembly-mode change from the config's pose (or ``pose``)."""
-    from sgpgrid.app.reports import assembly_report
-
+def assembly_request(config: Config, pose=None, target=None) -> tuple:
+    """The query of an ``assembly`` stage: ``pose`` and ``target`` (radians; target None
+    for the nearest reachable mode) or the config's, checked before anything is written."""
     settings = config.assembly or AssemblyConfig()
     pose = pose if pose is not None else settings.pose
     target = target if target is not None else settings.target
@@ -133,24 +190,47 @@ def assembly_config(
     checked_pose(config, pose, "pose")
     if target is not None:
         checked_pose(config, target, "target")
+    return pose, target
+
+
+def assembly_config(
+    config: Config, *, workers=None, progress=True, client=None, pose=None, target=None
+) -> StageOutput:
+    """Stage ``assembly``: an assembly-mode change from the config's pose (or ``pose``)."""
+    from sgpgrid.app.reports import assembly_report
+
+    pose, target = assembly_request(config, pose, target)
     workspace = prepare_for_planning(config, workers=workers, progress=progress, client=client)
-    return assembly_report(workspace, config.output, settings, pose, target, title=config.name)
+    settings = config.assembly or AssemblyConfig()
+    plan, modes, files = assembly_report(
+        workspace,
+        config.output,
+        settings,
+        pose,
+        target,
+        title=config.name,
+        workers=workers,
+        progress=progress,
+        client=client,
+    )
+    return StageOutput(files, plan=plan, modes=modes)
 
 
-def volume_config(config: Config, *, workers=None, progress=True, client=None) -> list:
+def volume_config(config: Config, *, workers=None, progress=True, client=None) -> StageOutput:
     """Stage ``volume``: volumes and cell counts by aspect, as JSON and markdown."""
     from sgpgrid.app.reports import volume_report
 
-    execution = Execution(workers, progress, client)
-    return volume_report(workspace_of(config), config.output, execution)
+    execution = {"workers": workers, "progress": progress, "client": client}
+    return StageOutput(volume_report(workspace_of(config), config.output, **execution))
 
 
-def figures_config(config: Config, *, workers=None, progress=True, client=None) -> list:
+def figures_config(config: Config, *, workers=None, progress=True, client=None) -> StageOutput:
     """Stage ``figures``: PNG figures of the position workspace (paper Figs. 5-6)."""
     from sgpgrid.app.reports import figure_report
 
-    execution = Execution(workers, progress, client)
-    return figure_report(workspace_of(config), config.output, _title(config), execution)
+    execution = {"workers": workers, "progress": progress, "client": client}
+    files = figure_report(workspace_of(config), config.output, _title(config), **execution)
+    return StageOutput(files)
 
 
 def _title(config: Config) -> str:
@@ -162,14 +242,11 @@ def _title(config: Config) -> str:
     return f"{config.name}: n = {grid.n[0]}, orientation within +-{half:.0f} degrees"
 
 
-STAGE_FUNCTIONS = {
-    "evaluate": evaluate_config,
-    "label": label_config,
-    "clearance": clearance_config,
-    "plan": plan_config,
-    "assembly": assembly_config,
+REPORT_FUNCTIONS = {
     "volume": volume_config,
     "figures": figures_config,
+    "plan": plan_config,
+    "assembly": assembly_config,
 }
 
 
@@ -195,22 +272,43 @@ def repair_damage(store: Path, *, log=print) -> list[str]:
 def run_config(config: Config, *, workers=None, progress=True, client=None) -> RunResult:
     """Run every stage of ``config`` in order; write ``summary.json`` into its output.
 
-    The store's writer lock is held for the whole run."""
+    The store's writer lock is held for the whole run.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from sgpgrid import Config, Grid, Mechanism, paper, run_config
+    >>> grid = Grid(*zip(*paper.TABLE2_BOUNDS), 5)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     config = Config("demo", Mechanism.paper(), grid, output=Path(tmp),
+    ...                     stages=("evaluate", "label", "volume"))
+    ...     result = run_config(config, progress=False)
+    ...     print(sorted(result.summary["seconds"]), [p.name for p in result.files])
+    ...     print(result.workspace.components.cells.sum())
+    ['evaluate', 'label', 'volume'] [...'summary.json']
+    185
+    """
+    if not isinstance(config, Config):
+        hint = " (read a file with sgpgrid.load_config)" if isinstance(config, str | Path) else ""
+        raise ConfigError(f"run_config needs a Config, got {type(config).__name__}{hint}")
     with writer_lock(config.store_path, client=client):
         return _run_stages(config, workers=workers, progress=progress, client=client)
 
 
 def _run_stages(config: Config, *, workers, progress, client) -> RunResult:
-    timings = {}
-    files = []
+    execution = {"workers": workers, "progress": progress, "client": client}
+    timings, outputs = {}, {}
     for stage in config.stages:
         start = time.perf_counter()
-        produced = STAGE_FUNCTIONS[stage](config, workers=workers, progress=progress, client=client)
-        if isinstance(produced, list):
-            files.extend(produced)
+        if stage in REPORT_FUNCTIONS:
+            outputs[stage] = REPORT_FUNCTIONS[stage](config, **execution)
+        else:
+            stage_config(config, stage, **execution)
         timings[stage] = round(time.perf_counter() - start, 3)
     workspace = workspace_of(config)
-    result = RunResult(workspace, files=files)
+    files = [path for output in outputs.values() for path in output.files]
+    result = RunResult(workspace, files=files, outputs=outputs)
     result.summary = {
         "name": config.name,
         "store": str(config.store_path),

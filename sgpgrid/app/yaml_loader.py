@@ -41,8 +41,9 @@ class ConfigLoader(yaml.SafeLoader):
 
     Duplicate keys would silently keep the last value. Aliases may repeat a value (PyYAML's
     dumper writes them for shared lists), but not expand to more than ``MAX_EXPANDED`` nodes:
-    a 615-byte alias bomb took 37 s and 3 GB to report. PyYAML's YAML 1.1 float pattern
-    needs a dot, so ``1e308`` was a string.
+    a few hundred bytes of nested aliases expand to millions of values, so they are counted
+    while the document is composed, before any value is built. PyYAML's YAML 1.1 float
+    pattern needs a dot, so ``1e308`` was a string.
     """
 
     def __init__(self, stream):

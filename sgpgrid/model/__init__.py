@@ -1,17 +1,15 @@
 """The mechanism model: geometry, inverse and direct kinematics, det B / det K and aspects.
 
-docs/model.md, sections 1-5 and 10. Nothing here knows of grids or stores.
+docs/model.md, sections 1-5 and 10. Nothing here knows of grids or stores. Names load on
+first use (:mod:`sgpgrid._lazy`); the errors of the model are in :mod:`sgpgrid.errors`.
 """
 
-from sgpgrid.model.direct_kinematics import DKConvergenceError, LegsError, NotOctahedralError
-from sgpgrid.model.mechanism import Mechanism, aspect
-from sgpgrid.model.octahedral import Octahedral
+from sgpgrid._lazy import attach
 
-__all__ = [
-    "DKConvergenceError",
-    "LegsError",
-    "Mechanism",
-    "NotOctahedralError",
-    "Octahedral",
-    "aspect",
-]
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "Mechanism": "sgpgrid.model.mechanism",
+        "Octahedral": "sgpgrid.model.octahedral",
+    },
+)

@@ -20,20 +20,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sgpgrid.errors import InputError, SgpgridError
+from sgpgrid.errors import DKConvergenceError, LegsError, NotOctahedralError
 from sgpgrid.model._kernels import dk as _k
-
-
-class NotOctahedralError(SgpgridError, ValueError):
-    """The mechanism is not a 3-3 (octahedral) one, or is architecturally singular."""
-
-
-class DKConvergenceError(SgpgridError, RuntimeError):
-    """Newton did not converge from the given guess (or the eigenvalue iteration failed)."""
-
-
-class LegsError(InputError):
-    """Invalid DK input: wrong shape, NaN or inf, non-positive legs or tolerances."""
 
 
 class OctahedralPattern(NamedTuple):
@@ -48,9 +36,20 @@ class OctahedralPattern(NamedTuple):
     scale: float  # length unit of the kernel's local geometry
 
 
+def _floats(value, name: str) -> np.ndarray:
+    """``value`` as a float64 array, else LegsError (strings, objects, complex numbers)."""
+    try:
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "biuf":
+            raise TypeError
+        return arr.astype(np.float64, copy=False)
+    except (TypeError, ValueError):
+        raise LegsError(f"{name} must be an array of numbers, got {type(value).__name__}") from None
+
+
 def _as_anchors(a, name: str) -> np.ndarray:
     """A finite (6, 3) float64 C array, else LegsError."""
-    a = np.asarray(a, dtype=np.float64)
+    a = _floats(a, name)
     if a.shape != (6, 3):
         raise LegsError(f"{name} must have shape (6, 3), got {a.shape}")
     if not np.all(np.isfinite(a)):
@@ -112,6 +111,8 @@ def octahedral_pattern(
         (a ``ValueError``) if an anchor array is not (6, 3) or not finite.
     """
     base, platform = _as_anchors(base, "base"), _as_anchors(platform, "platform")
+    if not (_is_real(tol) and 0 <= tol < 1):
+        raise LegsError(f"tol must be a number in [0, 1), got {tol!r}")
     size = max(np.ptp(base, axis=0).max(), np.ptp(platform, axis=0).max(), 1e-300)
     bid, pid = _cluster(base, tol * size), _cluster(platform, tol * size)
     if bid.max() != 2 or pid.max() != 2:
@@ -138,7 +139,7 @@ def octahedral_pattern(
 
 def _as_legs(legs) -> np.ndarray:
     """Positive finite legs of shape (6,) or (m, 6), else LegsError."""
-    legs = np.asarray(legs, dtype=np.float64)
+    legs = _floats(legs, "legs")
     if legs.ndim not in (1, 2) or legs.shape[-1] != 6:
         raise LegsError(f"legs must have shape (6,) or (m, 6), got {legs.shape}")
     if not np.all(np.isfinite(legs)):
@@ -191,7 +192,7 @@ def direct_kinematics(
     ndarray, shape (k, 6), or list of them for a batch
         Poses sorted by z, then x, y, alpha, beta, gamma (beta in [-pi/2, pi/2], alpha and
         gamma in (-pi, pi]); ``(0, 6)`` when the legs admit no assembly. Every pose is
-        Newton-polished: max |ik(pose) - legs| <= 1e-12 (1 + max(legs)), typically ~1e-14.
+        Newton-polished: max |ik(pose) - legs| <= 1e-12 (1 + max(legs)).
         With ``return_counts``, the tuple ``(poses, counts)``.
 
     Raises
@@ -261,12 +262,22 @@ def dk_near(
     """
     base, platform = _as_anchors(base, "base"), _as_anchors(platform, "platform")
     lg = _as_legs(legs)
-    g = np.asarray(guess, dtype=np.float64)
+    g = _floats(guess, "guess")
     if lg.shape != (6,) or g.shape != (6,) or not np.all(np.isfinite(g)):
         raise LegsError("legs and guess must be finite arrays of shape (6,)")
-    if not (tol > 0 and max_iter >= 1):
-        raise LegsError(f"tol must be positive and max_iter at least 1, got {tol}, {max_iter}")
+    if not (_is_real(tol) and tol > 0 and _is_int(max_iter) and max_iter >= 1):
+        raise LegsError(
+            f"tol must be a positive number and max_iter an integer >= 1, got {tol!r}, {max_iter!r}"
+        )
     out = np.empty(6)
     if not _k.dk_near_kernel(lg, base, platform, g, float(tol), int(max_iter), out):
         raise DKConvergenceError(f"Newton did not converge to tol={tol} from {g.tolist()}")
     return out
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int | np.integer) and not isinstance(value, bool)

@@ -1,4 +1,9 @@
-"""The Stewart-Gough mechanism (docs/model.md, sections 1-4) and its typed public layer."""
+"""The Stewart-Gough mechanism (docs/model.md, sections 1-4) and its typed public layer.
+
+Importing this module loads numpy only: the Numba kernels are imported on the first
+kinematic call, so configurations, workspaces and the command line can name a mechanism
+without paying for the compiler.
+"""
 
 from __future__ import annotations
 
@@ -10,8 +15,6 @@ import numpy as np
 
 from sgpgrid import paper
 from sgpgrid.errors import InputError, MechanismError
-from sgpgrid.model import direct_kinematics as _dk
-from sgpgrid.model._kernels import kinematics as _k
 from sgpgrid.model.octahedral import Octahedral, detect_octahedral
 
 _FLOAT = np.float64
@@ -47,8 +50,41 @@ class Mechanism:
     Any 6-6, 6-3 or 3-3 geometry that is not singular at every pose is accepted. When three
     distinct platform and three distinct base anchors are each shared by two legs in the
     octahedral pattern, a closed form of det K (docs/model.md, section 5) is used in the grid
-    kernels; its scale is calibrated against the general 6 x 6 determinant at construction, so
+    kernels; its scale is calibrated against the general 6 x 6 determinant on first use, so
     both give the same states.
+
+    Poses are ``(x, y, z, alpha, beta, gamma)`` with the angles in radians,
+    ``R = Rz(alpha) Ry(beta) Rx(gamma)`` (paper Eq. 2). The kinematic methods take one pose
+    ``(6,)`` or a batch ``(..., 6)`` and keep the batch's leading shape.
+
+    Examples
+    --------
+    The paper's platform at its pose px1 (paper Eqs. 23-24): leg lengths, the aspect (the
+    sign of det K) and the cell state (the aspect where every leg is inside its limits):
+
+    >>> import numpy as np
+    >>> from sgpgrid import Mechanism, paper
+    >>> mech = Mechanism.paper()
+    >>> mech.ik(paper.PX1).round(2)
+    array([2.  , 1.21, 1.03, 1.12, 1.56, 1.17])
+    >>> int(mech.aspect(paper.PX1)), int(mech.state(paper.PX1))
+    (-1, -1)
+
+    A batch keeps its shape; the state is 0 where a leg leaves its limits, whatever the
+    aspect:
+
+    >>> poses = np.array([paper.P1, paper.PX1, [0.0, 0.0, 3.0, 0.0, 0.0, 0.0]])
+    >>> mech.aspect(poses), mech.state(poses)
+    (array([ 1, -1,  1], dtype=int8), array([ 1, -1,  0], dtype=int8))
+
+    Any geometry that is not singular at every pose is accepted, and its limits are kept:
+
+    >>> base = [[np.cos(a), np.sin(a), 0.0] for a in np.arange(6) + 0.3]
+    >>> hexapod = Mechanism(base, 0.5 * np.array(base)[::-1], 0.5, 2.0, name="hexapod")
+    >>> hexapod.leg_min, hexapod.leg_max, hexapod.octahedral is None
+    (0.5, 2.0, True)
+    >>> Mechanism.from_dict(hexapod.to_dict()) == hexapod
+    True
     """
 
     base: np.ndarray
@@ -74,47 +110,121 @@ class Mechanism:
 
     @property
     def octahedral(self) -> Octahedral | None:
-        """Closed-form data if this is a 3-3 (octahedral) mechanism, else None (lazy)."""
+        """Closed-form data if this is a 3-3 (octahedral) mechanism, else None (lazy).
+
+        Examples
+        --------
+        >>> from sgpgrid import Mechanism
+        >>> round(Mechanism.paper().octahedral.scale, 9)
+        1.0
+        """
         if "_octahedral" not in self.__dict__:
             object.__setattr__(self, "_octahedral", detect_octahedral(self.base, self.platform))
         return self.__dict__["_octahedral"]
 
     @classmethod
     def paper(cls) -> Mechanism:
-        """The paper's symmetric 3-3 platform (Eq. 15) with the leg limits of Eq. 16."""
+        """The paper's symmetric 3-3 platform (Eq. 15) with the leg limits of Eq. 16.
+
+        Examples
+        --------
+        >>> from sgpgrid import Mechanism
+        >>> mech = Mechanism.paper()
+        >>> mech.name, mech.leg_min, mech.leg_max
+        ('paper33', 0.917823, 2.134458)
+        """
         base, platform = paper.anchors()
         return cls(base, platform, *paper.LEG_LIMITS, name="paper33")
 
     # -- kinematics -------------------------------------------------------------------------
-    # ik, det_b, det_k and state raise InputError for poses that are not a finite (..., 6)
-    # array of numbers; the message names the argument and the first bad entry.
+    # ik, det_b, det_k, aspect and state raise InputError for poses that are not a finite
+    # (..., 6) array of numbers; the message names the argument and the first bad entry.
     def ik(self, poses) -> np.ndarray:
-        """Leg lengths of pose(s) ``(..., 6)`` (radians) -> ``(..., 6)``."""
+        """Leg lengths of pose(s) ``(..., 6)`` (radians) -> ``(..., 6)`` (paper Eqs. 3-8).
+
+        Examples
+        --------
+        >>> from sgpgrid import Mechanism
+        >>> Mechanism.paper().ik([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).round(4)
+        array([1.6599, 1.8192, 1.    , 1.3533, 1.6599, 1.1703])
+        """
         flat, shape = _as_pose_batch(poses)
         out = np.empty((flat.shape[0], 6))
-        _k.ik_batch(flat, self.base, self.platform, out)
+        _kinematics().ik_batch(flat, self.base, self.platform, out)
         return out.reshape(shape + (6,))
 
     def det_b(self, poses) -> np.ndarray:
-        """det B, the parallel Jacobian with respect to the Euler angles (paper Eq. 11)."""
+        """det B, the parallel Jacobian with respect to the Euler angles (paper Eq. 11).
+
+        ``det B = 64 cos(beta) det K`` (docs/model.md 3.3), so it vanishes at gimbal lock.
+
+        Examples
+        --------
+        >>> from sgpgrid import Mechanism, paper
+        >>> mech = Mechanism.paper()
+        >>> bool(mech.det_b(paper.P1) > 0), bool(mech.det_b(paper.PX1) < 0)
+        (True, True)
+        """
         flat, shape = _as_pose_batch(poses)
         out = np.empty(flat.shape[0])
-        _k.det_b_batch(flat, self.base, self.platform, out)
+        _kinematics().det_b_batch(flat, self.base, self.platform, out)
         return out.reshape(shape)
 
     def det_k(self, poses) -> tuple[np.ndarray, np.ndarray]:
-        """det K (twist Jacobian, docs/model.md 3) and its Hadamard bound, for poses (..., 6)."""
+        """det K (twist Jacobian, docs/model.md 3) and its Hadamard bound, for poses (..., 6).
+
+        Examples
+        --------
+        By Hadamard's inequality ``|det K|`` never exceeds the bound (docs/model.md 4.2):
+
+        >>> from sgpgrid import Mechanism, paper
+        >>> det, bound = Mechanism.paper().det_k(paper.PX1)
+        >>> bool(det < 0), bool(abs(det) <= bound)
+        (True, True)
+        """
         flat, shape = _as_pose_batch(poses)
         det = np.empty(flat.shape[0])
         bound = np.empty(flat.shape[0])
-        _k.det_k_batch(flat, self.base, self.platform, det, bound)
+        _kinematics().det_k_batch(flat, self.base, self.platform, det, bound)
         return det.reshape(shape), bound.reshape(shape)
 
+    def aspect(self, poses) -> np.ndarray:
+        """int8 aspect of pose(s): the sign of det K, 0 where it is singular (docs/model.md 4).
+
+        The sign of det K, not det B, so that poses at beta = +-90 degrees (gimbal lock of
+        the Euler angles) get an aspect; ``|det K| <= 1e-9 prod |K_i|`` counts as singular
+        (docs/model.md 4.2). Leg limits are not applied: see :meth:`state`.
+
+        Examples
+        --------
+        Fichter's singularity (alpha = 90 degrees, beta = gamma = 0) is singular everywhere:
+
+        >>> import math
+        >>> from sgpgrid import Mechanism, paper
+        >>> mech = Mechanism.paper()
+        >>> mech.aspect([[*paper.P1], [0.1, 0.2, 1.0, math.pi / 2, 0.0, 0.0]])
+        array([1, 0], dtype=int8)
+        """
+        det, bound = self.det_k(poses)
+        singular = np.abs(det) <= _kinematics().SINGULAR_RTOL * bound
+        return np.where(singular, 0, np.sign(det)).astype(np.int8)
+
     def state(self, poses) -> np.ndarray:
-        """int8 cell state of pose(s): +1 / -1 aspect inside the leg limits, 0 otherwise."""
+        """int8 cell state of pose(s) (docs/model.md 4.3): the aspect if every leg is inside.
+
+        +1 / -1 (:meth:`aspect`) where every leg is strictly inside ``(leg_min, leg_max)``,
+        0 where a leg is outside or the pose is singular: the value a workspace stores.
+
+        Examples
+        --------
+        >>> from sgpgrid import Mechanism, paper
+        >>> mech = Mechanism.paper()
+        >>> mech.state([paper.P1, paper.PX1, [0.0, 0.0, 2.5, 0.0, 0.0, 0.0]])
+        array([ 1, -1,  0], dtype=int8)
+        """
         flat, shape = _as_pose_batch(poses)
         out = np.empty(flat.shape[0], dtype=np.int8)
-        _k.state_batch(flat, self.base, self.platform, self.leg_min, self.leg_max, out)
+        _kinematics().state_batch(flat, self.base, self.platform, self.leg_min, self.leg_max, out)
         return out.reshape(shape)
 
     # -- direct kinematics (docs/model.md section 10) ---------------------------------------
@@ -143,12 +253,28 @@ class Mechanism:
         See Also
         --------
         sgpgrid.model.direct_kinematics.direct_kinematics : both sides of the plane, counts.
+
+        Examples
+        --------
+        The legs of px1 admit four assembly modes above the base, px1 among them
+        (docs/model.md 10):
+
+        >>> import numpy as np
+        >>> from sgpgrid import Mechanism, paper
+        >>> mech = Mechanism.paper()
+        >>> poses = mech.dk(mech.ik(paper.PX1))
+        >>> poses.shape
+        (4, 6)
+        >>> bool(np.abs(poses - paper.PX1).max(axis=1).min() < 1e-9)
+        True
         """
+        from sgpgrid.model import direct_kinematics as dk  # numba, on first use
+
         if "_dk_pattern" not in self.__dict__:  # cached like `octahedral` (frozen dataclass)
-            pattern = _dk.octahedral_pattern(self.base, self.platform)
+            pattern = dk.octahedral_pattern(self.base, self.platform)
             object.__setattr__(self, "_dk_pattern", pattern)
         pattern = self.__dict__["_dk_pattern"]
-        return _dk.direct_kinematics(self.base, self.platform, legs, pattern=pattern)
+        return dk.direct_kinematics(self.base, self.platform, legs, pattern=pattern)
 
     def dk_near(self, legs, guess, *, tol: float = 1e-12, max_iter: int = 50) -> np.ndarray:
         """The direct-kinematics solution near ``guess``, by damped Newton (any geometry).
@@ -175,11 +301,30 @@ class Mechanism:
             If Newton does not converge from ``guess``.
         LegsError
             Bad shapes, NaN or inf, non-positive legs or tolerances.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from sgpgrid import Mechanism, paper
+        >>> mech = Mechanism.paper()
+        >>> pose = mech.dk_near(mech.ik(paper.P1), np.add(paper.P1, 0.01))
+        >>> bool(np.allclose(pose, paper.P1, atol=1e-9))
+        True
         """
-        return _dk.dk_near(self.base, self.platform, legs, guess, tol=tol, max_iter=max_iter)
+        from sgpgrid.model import direct_kinematics as dk  # numba, on first use
+
+        return dk.dk_near(self.base, self.platform, legs, guess, tol=tol, max_iter=max_iter)
 
     # -- serialisation ----------------------------------------------------------------------
     def to_dict(self) -> dict:
+        """The mechanism as plain JSON types (how a workspace store records it).
+
+        Examples
+        --------
+        >>> from sgpgrid import Mechanism
+        >>> sorted(Mechanism.paper().to_dict())
+        ['base', 'leg_max', 'leg_min', 'name', 'platform']
+        """
         return {
             "name": self.name,
             "base": self.base.tolist(),
@@ -190,30 +335,31 @@ class Mechanism:
 
     @classmethod
     def from_dict(cls, data: dict) -> Mechanism:
-        return cls(data["base"], data["platform"], data["leg_min"], data["leg_max"], data["name"])
+        """The mechanism of a :meth:`to_dict` mapping.
+
+        Raises
+        ------
+        MechanismError
+            If ``data`` is not a mapping with the keys of :meth:`to_dict`, or describes an
+            invalid mechanism.
+
+        Examples
+        --------
+        >>> from sgpgrid import Mechanism
+        >>> Mechanism.from_dict(Mechanism.paper().to_dict()).name
+        'paper33'
+        """
+        keys = ("base", "platform", "leg_min", "leg_max", "name")
+        if not isinstance(data, dict) or any(key not in data for key in keys):
+            got = sorted(data) if isinstance(data, dict) else type(data).__name__
+            raise MechanismError(f"a mechanism mapping needs the keys {list(keys)}, got {got}")
+        return cls(*(data[key] for key in keys))
 
     def __eq__(self, other) -> bool:
         return isinstance(other, Mechanism) and self.to_dict() == other.to_dict()
 
     def __hash__(self) -> int:
         return hash((self.base.tobytes(), self.platform.tobytes(), self.leg_min, self.leg_max))
-
-
-def aspect(mechanism: Mechanism, poses) -> np.ndarray:
-    """int8 state of pose(s) (docs/model.md 4): sign of det K, 0 if singular or a leg is out.
-
-    The sign of det K, not det B, so that poses at beta = +-90 degrees (gimbal lock of the
-    Euler angles) get a defined state; ``|det K| <= 1e-9 * prod |K_i|`` counts as singular.
-
-    Raises
-    ------
-    InputError
-        If ``mechanism`` is not a :class:`Mechanism`, or ``poses`` is not a finite array of
-        shape ``(6,)`` or ``(..., 6)``.
-    """
-    if not isinstance(mechanism, Mechanism):
-        raise InputError(f"mechanism must be a Mechanism, got {type(mechanism).__name__}")
-    return mechanism.state(poses)
 
 
 def degeneracy(base: np.ndarray, platform: np.ndarray) -> str | None:
@@ -319,6 +465,13 @@ def _coincident_groups(points: np.ndarray, tol: float) -> list[list[int]]:
 def _legs_text(legs: list[int]) -> str:
     names = [str(i + 1) for i in legs]
     return ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def _kinematics():
+    """The Numba kinematics kernels, imported on first use (not with the model)."""
+    from sgpgrid.model._kernels import kinematics
+
+    return kinematics
 
 
 def _as_pose_batch(poses) -> tuple[np.ndarray, tuple[int, ...]]:

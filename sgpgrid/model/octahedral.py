@@ -12,8 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sgpgrid.model._kernels import kinematics as _k
-
 
 @dataclass(frozen=True)
 class Octahedral:
@@ -39,7 +37,9 @@ def detect_octahedral(base: np.ndarray, platform: np.ndarray) -> Octahedral | No
     if any(base_ids[a] == base_ids[b] for a, b in vertex_legs):
         return None
     vertex_leg = vertex_legs[:, 0].copy()
-    from sgpgrid.model._kernels.octahedral import det_k_octahedral  # lazy: no compile at import
+    # imported here: the model imports no Numba until a kinematic result is asked for
+    from sgpgrid.model._kernels import kinematics as _k
+    from sgpgrid.model._kernels.octahedral import det_k_octahedral
 
     rng = np.random.default_rng(20160817)
     ratios = []

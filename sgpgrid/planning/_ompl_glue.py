@@ -1,4 +1,4 @@
-"""Callback wrappers and the roadmap query behind :mod:`ompl_adapter`.
+"""Callback wrappers and the roadmap query behind :mod:`sgpgrid.planning.ompl`.
 
 OMPL 2.x's nanobind bindings call Python from C++ without ever releasing the GIL, and a Python
 exception raised inside a plain validity-checker callable aborts the process
@@ -71,15 +71,22 @@ class OmplSetup:
     planner_name : str
         Name of the ``ompl.geometric`` planner class.
     planner : ompl.base.Planner
-        The planner of the last :func:`solve` (a new one per call).
+        The planner of the last :func:`~sgpgrid.planning.ompl.solve` (a new one per call).
     dim, seed, cost_threshold
-        Dimension, seed and cost threshold given to :func:`make_setup`.
+        Dimension, seed and cost threshold given to :func:`~sgpgrid.planning.ompl.make_setup`.
     segment_cost : callable or None
         The library cost ``(a, b) -> float``; None means path length.
     roadmap_query : bool
         True when the library cost is applied by re-querying OMPL's roadmap.
-    guard : ompl_glue.CallbackGuard
-        Call counts and the first exception of the callbacks.
+    guard : CallbackGuard
+        Call counts and the first exception of the callbacks (of the last solve).
+    space : PlanningSpace or None
+        sgpgrid's validity and objective (:func:`~sgpgrid.planning.ompl.setup_for`); None for
+        a setup of plain callables (:func:`~sgpgrid.planning.ompl.make_setup`).
+    objective_name : str
+        The objective a :class:`~sgpgrid.planning.Plan` of this setup records.
+    status : str
+        OMPL's status after the last solve (``""`` before one).
     """
 
     si: object
@@ -94,6 +101,9 @@ class OmplSetup:
     roadmap_query: bool
     guard: CallbackGuard
     keep: tuple = field(default=(), repr=False)  # Python objects OMPL only holds by pointer
+    space: object = None
+    objective_name: str = "length"
+    status: str = ""
 
 
 def to_array(state, dim: int) -> np.ndarray:

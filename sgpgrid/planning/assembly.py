@@ -13,10 +13,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sgpgrid.errors import NoAssemblyModeError
-from sgpgrid.planning.checks import checked_pose, component_of
+from sgpgrid.planning.checks import as_workspace, checked_pose, component_of
 from sgpgrid.planning.component import require_planning_stages
-from sgpgrid.planning.planner import component_validity, plan_in_component
+from sgpgrid.planning.objective import DEFAULT_CLEARANCE_WEIGHT
+from sgpgrid.planning.planner import Planner
 from sgpgrid.planning.result import Plan
+from sgpgrid.planning.search import check_budget
 
 if TYPE_CHECKING:
     from sgpgrid.planning.validity import Validity
@@ -60,13 +62,47 @@ class AssemblyMode:
 def assembly_modes(workspace, pose) -> list[AssemblyMode]:
     """The other direct-kinematics solutions of ``pose``'s legs, nearest first (Eq. 22).
 
+    Parameters
+    ----------
+    workspace : Workspace or store location
+        A workspace with complete ``evaluate``, ``label`` and ``clearance`` stages.
+    pose : array_like, 6 values
+        A valid pose (x, y, z, alpha, beta, gamma; radians) of a component.
+
+    Returns
+    -------
+    list of AssemblyMode
+        Each with whether a singularity-free motion reaches it, and why not.
+
     Raises
     ------
     InvalidPoseError
         If the pose is outside the grid, outside the leg limits, or singular.
     NotOctahedralError
         If the mechanism is not a 3-3 (octahedral) one.
+
+    Examples
+    --------
+    >>> import tempfile, sgpgrid
+    >>> from sgpgrid import paper
+    >>> grid = sgpgrid.Grid(*zip(*paper.PATH_BOUNDS), 7)
+    >>> ws = sgpgrid.build_workspace(
+    ...     sgpgrid.Mechanism.paper(), grid, tempfile.mkdtemp() + "/ws.zarr",
+    ...     stages=("label", "clearance"), progress=False)
+    >>> cells = sgpgrid.Validity(ws, ws.largest_component(-1), progress=False)
+    >>> pose = cells.cell_poses([10])[0]  # a cell of the largest negative component
+    >>> modes = sgpgrid.assembly_modes(ws, pose)
+    >>> legs = ws.mechanism.ik(pose)
+    >>> all(abs(ws.mechanism.ik(m.pose) - legs).max() < 1e-9 for m in modes)  # the same legs
+    True
+    >>> [m.distance for m in modes] == sorted(m.distance for m in modes)
+    True
+    >>> all(m.reachable == (m.reason == "") for m in modes)
+    True
+    >>> any(m.reachable for m in modes)  # one lies in the pose's component
+    True
     """
+    workspace = as_workspace(workspace)
     require_planning_stages(workspace)
     pose = checked_pose(workspace, pose, "pose")
     home = component_of(workspace, pose, "pose")
@@ -105,10 +141,15 @@ def plan_assembly_change(
     pose,
     target=None,
     *,
-    seed: int = 0,
+    objective="clearance",
+    seed: int | None = None,
     time_limit: float = 1.0,
-    cost: bool = True,
-    **options,
+    max_samples: int | None = None,
+    smooth: bool = True,
+    clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+    workers: int | None = None,
+    progress: bool = True,
+    client=None,
 ) -> Plan:
     """A singularity-free motion from ``pose`` to another assembly mode of its legs.
 
@@ -118,14 +159,22 @@ def plan_assembly_change(
 
     Parameters
     ----------
-    workspace : Workspace
-        With complete ``label`` and ``clearance`` stages.
+    workspace : Workspace or store location
+        With complete ``evaluate``, ``label`` and ``clearance`` stages.
     pose : array_like, 6 values
         The starting pose.
     target : array_like, optional
         The mode to reach (a pose with the same legs); default: the nearest reachable one.
-    seed, time_limit, cost, **options
-        As for :func:`~sgpgrid.planning.plan`.
+    objective, seed, clearance_weight
+        As for :class:`~sgpgrid.planning.Planner`.
+    time_limit, max_samples, smooth
+        As for :meth:`~sgpgrid.planning.Planner.solve`.
+    workers, progress, client
+        Threads, a progress bar, or a Dask client for reading the component from the store.
+
+    Returns
+    -------
+    Plan
 
     Raises
     ------
@@ -133,21 +182,49 @@ def plan_assembly_change(
         If no other mode lies in the pose's component (the message lists each mode and why).
     InvalidPoseError
         If ``pose`` (or ``target``) is not a valid pose, or ``target`` has other legs.
+    InputError
+        An invalid budget, objective or seed.
+
+    Examples
+    --------
+    >>> import tempfile, numpy as np, sgpgrid
+    >>> from sgpgrid import paper
+    >>> grid = sgpgrid.Grid(*zip(*paper.PATH_BOUNDS), 7)
+    >>> ws = sgpgrid.build_workspace(
+    ...     sgpgrid.Mechanism.paper(), grid, tempfile.mkdtemp() + "/ws.zarr",
+    ...     stages=("label", "clearance"), progress=False)
+    >>> cells = sgpgrid.Validity(ws, ws.largest_component(-1), progress=False)
+    >>> pose = cells.cell_poses([10])[0]  # its legs have another mode in its component
+    >>> result = sgpgrid.plan_assembly_change(ws, pose, seed=0, time_limit=0, progress=False)
+    >>> bool(abs(result.legs[0] - result.legs[-1]).max() < 1e-9)  # the same legs at both ends
+    True
+    >>> bool(np.all(np.sign(result.det_b) == -1))  # and never a singularity between
+    True
+    >>> bool(np.abs(result.path[-1] - pose).max() > 0.1)  # another pose: another mode
+    True
     """
+    check_budget(time_limit, max_samples)
+    workspace = as_workspace(workspace)
     modes = assembly_modes(workspace, pose)
     pose = np.asarray(pose, np.float64)
     goal = _target(workspace, pose, target, modes)
     home = component_of(workspace, pose, "pose")
-    keys = ("clearance_weight", "workers")
-    validity = component_validity(
-        workspace, home, cost=cost, **{k: options[k] for k in keys if k in options}
+    planner = Planner(
+        workspace,
+        home,
+        objective=objective,
+        seed=seed,
+        clearance_weight=clearance_weight,
+        workers=workers,
+        progress=progress,
+        client=client,
     )
-    node = _nearest_node(validity, goal)
-    options.update(seed=seed, time_limit=time_limit, cost=cost)
+    node = _nearest_node(planner.validity, goal)
+    budget = {"time_limit": time_limit, "max_samples": max_samples, "smooth": smooth}
     if node is None or np.array_equal(node, goal):
-        result = plan_in_component(workspace, home, pose, goal, **options)
+        result = planner._run(pose, goal, **budget)
     else:
-        result = plan_in_component(workspace, home, pose, node, last=goal, **options)
+        result = planner._run(pose, node, last=goal, **budget)
     legs = result.legs
     if np.max(np.abs(legs[0] - legs[-1])) > LEG_TOLERANCE:
         raise NoAssemblyModeError("the path does not end at the starting legs (a DK error)")

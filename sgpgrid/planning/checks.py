@@ -5,9 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from sgpgrid.errors import DisconnectedError, InvalidPoseError
-from sgpgrid.workspace import AXES, Workspace
+from sgpgrid.workspace import AXES, Workspace, open_workspace
 
 _ASPECT = {1: "positive", -1: "negative"}
+
+
+def as_workspace(workspace) -> Workspace:
+    """``workspace`` itself, or the workspace at the store location it names."""
+    return workspace if isinstance(workspace, Workspace) else open_workspace(workspace)
 
 
 def checked_pose(workspace: Workspace, pose, name: str) -> np.ndarray:
@@ -20,7 +25,10 @@ def checked_pose(workspace: Workspace, pose, name: str) -> np.ndarray:
     naming the coordinate and the bound); legs strictly inside their limits (naming the leg,
     its length and the limit); det K not zero to within rounding (docs/model.md section 4).
     """
-    arr = np.asarray(pose, dtype=np.float64)
+    try:
+        arr = np.asarray(pose, dtype=np.float64)
+    except (TypeError, ValueError):  # strings, ragged sequences
+        arr = np.empty(0)
     if arr.shape != (6,) or not np.all(np.isfinite(arr)):
         raise InvalidPoseError(f"{name} must be 6 finite numbers (x, y, z, alpha, beta, gamma)")
     grid = workspace.grid

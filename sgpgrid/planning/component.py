@@ -1,9 +1,10 @@
 """The cells of one component and their clearance, in a compact structure read from the store.
 
-A component of a 41^6 grid holds about 0.5 % of its 4.75 G cells, so the planner keeps only
-those: their flat C-order indices, sorted (membership by binary search), and their clearance
-beside them. They are gathered chunk by chunk, reading only the chunks that the component's
-bounding box touches, so the dense grid is never in memory: 12 bytes per component cell.
+A component holds a small share of the grid's cells, so the planner keeps only those: their
+flat C-order indices, sorted (membership by binary search), and their clearance beside them.
+They are gathered chunk by chunk through the workspace's checked accessors, reading only the
+chunks that the component's bounding box touches, so the dense grid is never in memory:
+12 bytes per component cell.
 """
 
 from __future__ import annotations
@@ -12,12 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sgpgrid.errors import StageMissingError, StoreDamagedError
+from sgpgrid.errors import InputError, StoreDamagedError
+from sgpgrid.stages.registry import require_complete
 from sgpgrid.store import Execution
-from sgpgrid.store.blocks import read_block
 from sgpgrid.store.chunking import chunk_slices
-from sgpgrid.store.task import ChunkTask
-from sgpgrid.workspace import Workspace
+from sgpgrid.workspace import Workspace, open_workspace
+
+PLANNING_STAGES = ("evaluate", "label", "clearance")
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,24 +59,45 @@ class ComponentCells:
         return int(self.cells.nbytes + self.clearance.nbytes)
 
 
-def load_component(workspace: Workspace, component: int, execution: Execution | None = None):
+def load_component(
+    workspace: Workspace,
+    component: int,
+    *,
+    workers: int | None = None,
+    progress: bool = True,
+    client=None,
+) -> ComponentCells:
     """Read component ``component``'s cells and clearance from a labelled workspace.
+
+    Parameters
+    ----------
+    workspace : Workspace
+    component : int
+        The component id (1 is the largest).
+    workers, progress, client
+        Threads, a progress bar, or a Dask client for reading the chunks.
 
     Raises
     ------
     StageMissingError
-        If the workspace lacks the ``label`` or ``clearance`` stage (the message names the
-        command that adds it).
+        If the workspace lacks a stage planning reads (the message names the command that
+        adds it).
+    InputError
+        If there is no such component.
+    StoreDamagedError
+        If a chunk is damaged, or the labels disagree with the component table.
     """
     require_planning_stages(workspace)
     table = workspace.components
+    if isinstance(component, bool) or not isinstance(component, (int, np.integer)):
+        raise InputError(f"a component id is an integer, got {component!r}")
     if not 1 <= component <= len(table):
-        raise ValueError(f"component {component} does not exist (ids 1 to {len(table)})")
+        raise InputError(f"component {component} does not exist (ids 1 to {len(table)})")
     row = component - 1
     lo, hi = table.bbox_lo[row], table.bbox_hi[row]
     chunks = [c for c in workspace.all_chunks() if _touches(workspace, c, lo, hi)]
     task = _GatherChunk(workspace, component)
-    execution = execution or Execution(progress=False)
+    execution = Execution(workers, progress, client)
     parts = dict(execution.map(task, chunks, f"component {component}"))
     empty = (np.zeros(0, np.int64), np.zeros(0, np.float32))
     cells = np.concatenate([parts.get(c, empty)[0] for c in chunks] or [empty[0]])
@@ -102,14 +125,10 @@ def load_component(workspace: Workspace, component: int, execution: Execution | 
 
 
 def require_planning_stages(workspace: Workspace) -> None:
-    """Raise :class:`StageMissingError` unless ``label`` and ``clearance`` are complete."""
-    for stage in ("evaluate", "label", "clearance"):
-        if not workspace.stage_complete(stage):
-            raise StageMissingError(
-                f"{workspace.location}: the store has no complete {stage!r} stage, which "
-                f"planning needs; run `sgpgrid {stage} {workspace.location}`"
-                + (" first" if stage != "clearance" else "")
-            )
+    """Raise :class:`~sgpgrid.errors.StageMissingError` unless every stage planning reads is
+    complete."""
+    for stage in PLANNING_STAGES:
+        require_complete(workspace, stage, "planning")
 
 
 def _touches(workspace: Workspace, chunk, lo, hi) -> bool:
@@ -117,25 +136,41 @@ def _touches(workspace: Workspace, chunk, lo, hi) -> bool:
     return all(s.start <= h and s.stop > l for s, l, h in zip(slices, lo, hi, strict=True))
 
 
-class _GatherChunk(ChunkTask):
-    """The component's cells (global flat indices) and clearance in one chunk (picklable)."""
+class _GatherChunk:
+    """The component's cells (global flat indices) and clearance in one chunk (picklable).
+
+    It carries the store object and opens the workspace, in whichever process runs it, on
+    first use: both arrays are read through the workspace's checked accessors.
+    """
 
     def __init__(self, workspace: Workspace, component: int):
-        super().__init__(workspace.store)
+        self.store = workspace.store
         self.component = component
         self.shape = workspace.grid.shape
         self.chunks = workspace.chunks
+        self._arrays = None
+
+    def __getstate__(self):
+        return self.__dict__ | {"_arrays": None}
+
+    def _open(self):
+        if self._arrays is None:
+            workspace = open_workspace(self.store)
+            self._arrays = workspace.labels, workspace.clearance
+        return self._arrays
 
     def __call__(self, index):
-        labels = read_block(self.array("labels"), index)
-        local = np.flatnonzero(labels.reshape(-1) == self.component)
+        labels, clearance = self._open()
+        slices = chunk_slices(index, self.chunks, self.shape)
+        region = tuple(slice(0, s.stop - s.start) for s in slices)
+        block = labels.read_chunk(index)[region]
+        local = np.flatnonzero(block.reshape(-1) == self.component)
         if local.size == 0:
             return np.zeros(0, np.int64), np.zeros(0, np.float32)
-        clearance = read_block(self.array("clearance"), index, expected=True)
-        slices = chunk_slices(index, self.chunks, self.shape)
-        coords = np.unravel_index(local, labels.shape)
+        values = clearance.read_chunk(index)[region]
+        coords = np.unravel_index(local, block.shape)
         origin = [s.start for s in slices]
         flat = np.ravel_multi_index(
             tuple(c + o for c, o in zip(coords, origin, strict=True)), self.shape
         ).astype(np.int64)
-        return flat, clearance.reshape(-1)[local]
+        return flat, values.reshape(-1)[local]

@@ -34,15 +34,17 @@ def trajectory_figure(plan, path, *, title: str):
 
 
 def costing_figure(costed, uncosted, path, *, title: str):
-    """det B along a costed and an uncosted plan of the same query (paper Fig. 9)."""
+    """det B along two plans of the same query under two objectives, e.g. the clearance one
+    and the length alone (paper Fig. 9); each curve is labelled with its plan's objective."""
     fig = Figure(figsize=(9, 5), dpi=DPI)
     ax = fig.subplots()
-    for plan, name in ((costed, "with clearance cost"), (uncosted, "length only")):
+    for plan in (costed, uncosted):
         t = np.linspace(0.0, 1.0, plan.det_b.size)
         ax.plot(
             t,
             plan.det_b,
-            label=f"{name}: length {plan.length:.1f} cells, min clearance {plan.min_clearance:.2f}",
+            label=f"objective {plan.objective!r}: length {plan.length:.1f} cells, "
+            f"min clearance {plan.min_clearance:.2f}",
         )
     ax.axhline(0.0, color="grey", linewidth=0.8)
     _label(ax, title, "det B")

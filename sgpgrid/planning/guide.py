@@ -1,12 +1,12 @@
 """A first path from the component's cell graph: A* over face neighbours, then shortcuts.
 
-Uniformly sampled roadmaps find narrow passages slowly (a pair of the 21^6 grid needed 155 k
-samples), but a component is face-connected by construction, so a lattice path between the
-start's and the goal's cells always exists. It is found by a jitted A* whose every step is
-a valid motion between cell nodes (checked as the search relaxes it); then, from each
-waypoint, the farthest cell of the lattice path that a valid straight motion reaches becomes
-the next waypoint (exponential then binary search, every motion checked by the space's
-motion validator). The waypoints are cells of the component: the roadmap takes them as nodes.
+Uniformly sampled roadmaps find narrow passages slowly, but a component is face-connected by
+construction, so a lattice path between the start's and the goal's cells always exists. It
+is found by a jitted A* whose every step is a valid motion between cell nodes (checked as the
+search relaxes it); then, from each waypoint, the farthest cell of the lattice path that a
+valid straight motion reaches becomes the next waypoint (exponential then binary search,
+every motion checked by the space's motion validator). The waypoints are cells of the
+component: the roadmap takes them as nodes.
 """
 
 from __future__ import annotations
@@ -18,15 +18,18 @@ from sgpgrid.planning._kernels.lattice import lattice_search
 from sgpgrid.planning._kernels.shortcut import shortcut_chain
 
 HEURISTIC_WEIGHT = 8  # weighted A*: far fewer cells expanded; the shortcuts straighten it
-# (on 100 + 100 pairs of the 21^6 grid, 8 against 3: median first path 0.48 against 0.52 ms,
-# p95 3.9 against 12.4 ms, slowest 252 against 469 ms; first-path cost +0 % and +1.6 %)
+# (weights 8 and 3 compared: docs/benchmarks.md, path planning)
 ATTEMPTS = 4  # lattice searches, each blocking the step that failed the last one: a safety
-# net only, since the search checks its steps (unchecked, one pair of the 21^6 grid needed 17)
+# net only, since the search checks its steps
 
 
-def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
+def guide_waypoints(space, start: np.ndarray, goal: np.ndarray, scratch=None):
     """Waypoints start, cell centres ..., goal joined by valid motions, and the positions of
-    the interior waypoints' cells in the component; None if no such path was found."""
+    the interior waypoints' cells in the component; None if no such path was found.
+
+    ``scratch`` is the component's :class:`GuideScratch`, kept by the caller between
+    searches (a new one if None).
+    """
     c = space.component
     ends = []
     for pose in (start, goal):
@@ -36,7 +39,8 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
         ends.append(find_cell(c.cells, np.int64(flat)))
     if min(ends) < 0:
         return None
-    scratch = _scratch_of(c.cells)
+    if scratch is None or scratch.size != c.cells.size:
+        scratch = GuideScratch(c.cells.size)
     out = scratch.out
     n = np.int64(c.cells.size)
     blocked: list[int] = []
@@ -65,10 +69,13 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray):
     return None
 
 
-class _Scratch:
-    """The lattice search's per-cell arrays of one component, kept between searches."""
+class GuideScratch:
+    """The lattice search's per-cell arrays of one component, kept between searches (the
+    arrays are as long as the component, so allocating them per query would cost more than
+    the search)."""
 
     def __init__(self, size: int):
+        self.size = int(size)
         self.g = np.empty(size, np.int32)
         self.parent = np.empty(size, np.int32)
         self.stamp = np.zeros(size, np.int32)
@@ -84,24 +91,11 @@ class _Scratch:
         return self.g, self.parent, self.stamp, self.generation
 
 
-_SCRATCH: dict = {}  # id(cells) -> (cells, _Scratch): the components searched last
-_SCRATCH_KEPT = 4
-
-
-def _scratch_of(cells: np.ndarray) -> _Scratch:
-    entry = _SCRATCH.get(id(cells))
-    if entry is None or entry[0] is not cells:
-        if len(_SCRATCH) >= _SCRATCH_KEPT:
-            _SCRATCH.pop(next(iter(_SCRATCH)))
-        entry = _SCRATCH[id(cells)] = (cells, _Scratch(cells.size))
-    return entry[1]
-
-
 def _shortcut(space, chain: np.ndarray):
     """Indices of greedy farthest-reachable shortcuts along ``chain``, and None; or None and
     the index ``i`` of the first step ``i -> i + 1`` that fails the motion check."""
     out = np.empty(chain.shape[0], np.int64)
-    count = shortcut_chain(np.ascontiguousarray(chain), *space.motion_check_arguments, out)
+    count = shortcut_chain(np.ascontiguousarray(chain), *space.motion_check_arguments(), out)
     if count < 0:
         return None, -count - 1
     return out[:count].tolist(), None

@@ -15,8 +15,11 @@ Written against OMPL 2.0.1's nanobind bindings (``pip install ompl``), whose lim
 * Only some planners are bound (no LazyPRM/LazyPRMstar, EST, SBL, AIT*, ...):
   :func:`available_planners` lists them.
 
-Each :func:`solve` reseeds OMPL and builds a fresh planner, so its result depends only on the
-setup, the query and, for planners that stop on time rather than on a solution, the clock.
+:func:`solve` takes the budget sgpgrid's planner takes (``time_limit``, ``max_samples``) and
+returns the same :class:`~sgpgrid.planning.Plan`, with what OMPL cannot give filled as its
+docstring says. Each call reseeds OMPL and builds a fresh planner, so its result depends only
+on the setup, the query and, for planners that stop on time rather than on a solution, the
+clock.
 OMPL's log level is set to warnings at import; :func:`set_log_level` changes it.
 """
 
@@ -37,6 +40,7 @@ except ImportError as error:  # the bindings are the optional extra `ompl`
         "the OMPL adapter needs OMPL's Python bindings: pip install sgpgrid[ompl]"
     ) from error
 
+from sgpgrid.errors import InputError, NoPathFoundError
 from sgpgrid.planning._ompl_glue import (
     CallbackGuard,
     CallbackMotionValidator,
@@ -47,6 +51,10 @@ from sgpgrid.planning._ompl_glue import (
     path_cost,
     roadmap_query,
 )
+from sgpgrid.planning.objective import DEFAULT_CLEARANCE_WEIGHT, as_objective
+from sgpgrid.planning.result import Plan
+from sgpgrid.planning.search import check_budget
+from sgpgrid.planning.space import PlanningSpace
 
 FIRST_SOLUTION = math.inf
 """A ``cost_threshold`` every solution meets: the planner stops at its first solution."""
@@ -56,6 +64,11 @@ ROADMAP_PLANNERS = frozenset({"PRM", "PRMstar"})
 
 NON_OPTIMIZING = frozenset({"RRT", "RRTConnect", "KPIECE1", "BKPIECE1", "LBKPIECE1"})
 """Planners that stop at their first solution whatever the threshold."""
+
+SLICE_SECONDS = 0.01
+"""With ``max_samples``, OMPL plans in slices of at most this long, and the adapter counts
+the checks between them (OMPL's Python bindings offer no sample-count termination condition,
+and a Python one would deadlock PRM: its solution thread would need the GIL)."""
 
 _LOG_LEVELS = {
     "debug": ou.LOG_DEBUG,
@@ -125,12 +138,12 @@ def make_setup(
 
     Raises
     ------
-    ValueError
+    InputError
         If the bounds are malformed or the planner is not bound in the installed OMPL.
     """
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     if lower.ndim != 1 or lower.shape != upper.shape or not np.all(lower < upper):
-        raise ValueError(
+        raise InputError(
             f"bounds must be two equal-length vectors with lower < upper, got {lower} and {upper}"
         )
     planner_class = _planner_class(planner)
@@ -158,6 +171,7 @@ def make_setup(
         requery,
         guard,
         keep=keep,
+        objective_name="length" if segment_cost is None else "custom",
     )
 
 
@@ -182,7 +196,7 @@ def _space_information(lower, upper, is_valid, motion_valid, guard):
 def _planner_class(name: str):
     cls = getattr(og, name, None)
     if not _is_planner(cls):
-        raise ValueError(
+        raise InputError(
             f"OMPL planner {name!r} is not in the installed bindings "
             f"(ompl {metadata.version('ompl')}); available: "
             f"{', '.join(available_planners())}"
@@ -190,48 +204,155 @@ def _planner_class(name: str):
     return cls
 
 
-def solve(setup: OmplSetup, start, goal, time_limit: float) -> dict:
-    """Plan from `start` to `goal` within `time_limit` seconds of wall time.
+def solve(setup: OmplSetup, start, goal, *, time_limit: float = 1.0, max_samples=None) -> Plan:
+    """Plan from ``start`` to ``goal`` with OMPL; the result is sgpgrid's :class:`Plan`.
 
     The planner first runs with every solution accepted, which times the first solution;
     optimising planners then go on with the remaining time until a solution meets
     ``setup.cost_threshold`` (None: until the time limit).
 
+    Parameters
+    ----------
+    setup : OmplSetup
+        From :func:`setup_for` (or :func:`make_setup`).
+    start, goal : array_like, shape (d,)
+    time_limit : float
+        Seconds of wall time for the whole call. Unlike sgpgrid's planner, OMPL's planners
+        give no first path outside their time: without an exact solution by then, the call
+        fails.
+    max_samples : int, optional
+        Stop once OMPL has asked for this many checks (of states and motions: OMPL reports
+        no sample count, and its tree planners check motions, not states); OMPL then plans
+        in slices of :data:`SLICE_SECONDS`, so the count may exceed it by one slice's
+        checks.
+
     Returns
     -------
-    dict
-        ``path`` (ndarray (k, d), empty without a solution; consecutive states are joined by
-        motions that passed ``motion_valid``), ``solved`` (exact or approximate), ``exact``,
-        ``seconds``, ``first_solution_seconds`` (both from the call; the latter None without
-        an exact solution), ``cost``
-        (library cost, or length without one), ``length``, ``status`` (OMPL's), ``calls``
-        (callback counts).
+    Plan
+        Filled as sgpgrid's planner fills it, except: ``path`` and ``waypoints`` are OMPL's
+        solution states (consecutive states joined by motions that passed
+        ``motion_valid``), not smoothed (``smoothed`` is False); ``samples`` counts the
+        checks OMPL asked for, of states and of motions (OMPL reports no sample count), and
+        ``first_path_samples`` and ``best_samples`` the count at the end of the phase that
+        found the first and the kept path (``history`` holds those two); ``planner`` is
+        ``"ompl:<name>"``. Of a :func:`make_setup` setup without sgpgrid's validity,
+        ``legs``, ``det_b`` and ``clearance`` are NaN, ``component`` and ``aspect`` 0, and
+        ``length`` is in the state space's own coordinates. OMPL's status and the callback
+        counts stay in ``setup.status`` and ``setup.guard.counts``.
 
     Raises
     ------
-    ValueError
-        If `start` or `goal` has the wrong shape.
+    NoPathFoundError
+        If OMPL found no exact solution within the budget (the message gives its status).
+    InputError
+        If ``start`` or ``goal`` has the wrong shape, or the budget is invalid.
     Exception
         Whatever a library callback raised during planning.
     """
+    time_limit, max_samples = check_budget(time_limit, max_samples)
     start, goal = (np.asarray(q, dtype=float) for q in (start, goal))
     if start.shape != (setup.dim,) or goal.shape != (setup.dim,):
-        raise ValueError(f"start and goal must have shape ({setup.dim},)")
-    began = time.perf_counter()
+        raise InputError(f"start and goal must have shape ({setup.dim},)")
+    budget = _Budget(setup, time_limit, max_samples)
     _reset(setup, start, goal)
     setup.objective.setCostThreshold(ob.Cost(FIRST_SOLUTION))
-    status = setup.ss.solve(ob.timedPlannerTerminationCondition(float(time_limit)))
+    status = _solve_until(setup, budget, setup.ss.haveExactSolutionPath)
     exact = setup.ss.haveExactSolutionPath()
-    first = time.perf_counter() - began if exact else None
+    first = (budget.elapsed(), budget.samples()) if exact else None
     if setup.roadmap_query:
-        path, cost, status = _improve_roadmap(setup, began, time_limit, status)
+        path, cost, status, first_cost = _improve_roadmap(setup, budget, status)
     else:
         path, cost = _solution(setup)
-        if exact and _optimizing(setup) and time.perf_counter() - began < time_limit:
-            path, cost, status = _optimize(setup, began, time_limit, path, cost, status)
-    result = _result(setup, status, path, cost, began, first)
+        first_cost = cost
+        if exact and _optimizing(setup) and not budget.spent():
+            path, cost, status = _optimize(setup, budget, path, cost, status)
+    setup.status = status.asString()
     setup.guard.reraise()
-    return result
+    if path is None or first is None:
+        raise NoPathFoundError(
+            f"OMPL's {setup.planner_name} found no exact path in {budget.elapsed():.3g} s "
+            f"({budget.samples()} checks; status: {setup.status}): raise time_limit"
+            + (" or max_samples" if max_samples is not None else "")
+        )
+    history = [(*first, float(first_cost))]
+    if cost < first_cost:
+        history.append((budget.elapsed(), budget.samples(), float(cost)))
+    return _plan(setup, path, float(cost), budget, history)
+
+
+class _Budget:
+    """The clock and the states checked since the solve began."""
+
+    def __init__(self, setup: OmplSetup, time_limit: float, max_samples):
+        self.began = time.perf_counter()
+        self.time_limit, self.max_samples = time_limit, max_samples
+        self.guard = setup.guard
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.began
+
+    def left(self) -> float:
+        return self.time_limit - self.elapsed()
+
+    def samples(self) -> int:
+        """The checks OMPL asked for: of states and of motions."""
+        return int(self.guard.counts["is_valid"] + self.guard.counts["motion_valid"])
+
+    def spent(self) -> bool:
+        over = self.max_samples is not None and self.samples() >= self.max_samples
+        return over or self.left() <= 0
+
+
+def _solve_until(setup: OmplSetup, budget: _Budget, done, seconds=None):
+    """Run the planner for ``seconds`` (default: the time left), or in slices until
+    ``done()`` or the budget is spent when ``max_samples`` is set; OMPL's status."""
+    seconds = budget.left() if seconds is None else seconds
+    if budget.max_samples is None:
+        return setup.ss.solve(ob.timedPlannerTerminationCondition(max(seconds, 0.0)))
+    end = budget.elapsed() + seconds
+    while True:
+        piece = min(SLICE_SECONDS, end - budget.elapsed())
+        status = setup.ss.solve(ob.timedPlannerTerminationCondition(max(piece, 0.0)))
+        if done() or budget.spent() or budget.elapsed() >= end:
+            return status
+
+
+def _plan(setup: OmplSetup, path: np.ndarray, cost: float, budget: _Budget, history) -> Plan:
+    """The outcome of a solve as a :class:`Plan` (see :func:`solve` for what OMPL lacks)."""
+    space = setup.space
+    k = path.shape[0]
+    if space is not None:
+        validity = space.validity
+        legs, det_b = validity.mechanism.ik(path), validity.mechanism.det_b(path)
+        clearance = validity.clearance(path)
+        steps = np.diff(validity.to_index(path), axis=0)
+        component, aspect = int(validity.component.id), int(validity.aspect)
+    else:
+        legs, det_b, clearance = np.full((k, 6), np.nan), np.full(k, np.nan), np.full(k, np.nan)
+        steps = np.diff(path, axis=0)
+        component = aspect = 0
+    first, best = history[0], history[-1]
+    return Plan(
+        path=path,
+        legs=legs,
+        det_b=det_b,
+        clearance=clearance,
+        waypoints=path.copy(),
+        length=float(np.linalg.norm(steps, axis=1).sum()),
+        objective=setup.objective_name,
+        objective_value=cost,
+        first_path_seconds=float(first[0]),
+        seconds=budget.elapsed(),
+        samples=budget.samples(),
+        first_path_samples=int(first[1]),
+        best_samples=int(best[1]),
+        smoothed=False,
+        component=component,
+        aspect=aspect,
+        seed=setup.seed,
+        planner=f"ompl:{setup.planner_name}",
+        history=history,
+    )
 
 
 def _reset(setup: OmplSetup, start: np.ndarray, goal: np.ndarray) -> None:
@@ -264,8 +385,9 @@ def _target(setup: OmplSetup):
     return ob.Cost(float(setup.cost_threshold))
 
 
-def _improve_roadmap(setup: OmplSetup, began: float, time_limit: float, status):
-    """Grow a PRM roadmap in chunks and query it with the library cost after each.
+def _improve_roadmap(setup: OmplSetup, budget: _Budget, status):
+    """Grow a PRM roadmap in chunks and query it with the library cost after each; return
+    the path, its cost, OMPL's status and the first query's cost.
 
     The query runs in Python, so the next chunk is cut short by 1.5 times the last query's
     duration to end near the time limit.
@@ -273,25 +395,27 @@ def _improve_roadmap(setup: OmplSetup, began: float, time_limit: float, status):
     query = (setup.planner, setup.si, setup.dim, setup.segment_cost, {}, setup.guard)
     tick = time.perf_counter()
     path, cost = roadmap_query(*query)
+    first_cost = cost
     last_query = time.perf_counter() - tick
     if path is None or not _optimizing(setup):
-        return path, cost, status
+        return path, cost, status, first_cost
     threshold = -math.inf if setup.cost_threshold is None else float(setup.cost_threshold)
-    chunk = max(0.05, 0.25 * time_limit)
+    chunk = max(0.05, 0.25 * budget.time_limit)
     setup.objective.setCostThreshold(ob.Cost(-math.inf))  # keep PRM growing for the chunk
-    while cost > threshold:
-        remaining = time_limit - (time.perf_counter() - began) - 1.5 * last_query
+    while cost > threshold and not budget.spent():
+        remaining = budget.left() - 1.5 * last_query
         if remaining <= 0.01:
             break
-        status = setup.ss.solve(ob.timedPlannerTerminationCondition(min(chunk, remaining)))
+        status = _solve_until(setup, budget, lambda: False, min(chunk, remaining))
         tick = time.perf_counter()
         path, cost = roadmap_query(*query)
         last_query = time.perf_counter() - tick
-    return path, cost, status
+    return path, cost, status, first_cost
 
 
-def _optimize(setup: OmplSetup, began: float, time_limit: float, path, cost: float, status):
-    """Let an optimising planner go on from its first solution until the threshold or time.
+def _optimize(setup: OmplSetup, budget: _Budget, path, cost: float, status):
+    """Let an optimising planner go on from its first solution until the threshold or the
+    budget.
 
     The first solution is dropped from the problem definition first: it met the first phase's
     threshold, so OMPL would rank it above every later, cheaper solution that does not meet
@@ -299,8 +423,8 @@ def _optimize(setup: OmplSetup, began: float, time_limit: float, path, cost: flo
     """
     setup.ss.getProblemDefinition().clearSolutionPaths()
     setup.objective.setCostThreshold(_target(setup))
-    remaining = time_limit - (time.perf_counter() - began)
-    status = setup.ss.solve(ob.timedPlannerTerminationCondition(remaining))
+    target = -math.inf if setup.cost_threshold is None else float(setup.cost_threshold)
+    status = _solve_until(setup, budget, lambda: _solution(setup)[1] <= target)
     better, better_cost = _solution(setup)
     if better is not None and better_cost <= cost:
         return better, better_cost, status
@@ -316,59 +440,50 @@ def _solution(setup: OmplSetup):
     return path, path_cost(path, setup.segment_cost, setup.guard)
 
 
-def _result(setup: OmplSetup, status, path, cost: float, began: float, first) -> dict:
-    """Collect the outcome of a solve into plain Python and numpy values."""
-    if path is None:
-        path, cost = _solution(setup)
-    exact = first is not None or setup.ss.haveExactSolutionPath()
-    solved = path is not None
-    if path is None:
-        path = np.empty((0, setup.dim))
-    length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) else 0.0
-    return {
-        "path": path,
-        "solved": solved,
-        "exact": bool(exact),
-        "seconds": time.perf_counter() - began,
-        "first_solution_seconds": first,
-        "cost": float(cost),
-        "length": length,
-        "status": status.asString(),
-        "calls": dict(setup.guard.counts),
-    }
-
-
 def setup_for(
-    validity, *, planner: str = "PRMstar", seed: int = 0, cost: bool = True, cost_threshold=None
+    validity,
+    *,
+    planner: str = "PRMstar",
+    seed: int = 0,
+    objective="clearance",
+    clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+    cost_threshold=None,
 ) -> OmplSetup:
     """An OMPL problem over a component, with sgpgrid's validity, motion validator and cost.
 
     Parameters
     ----------
     validity : sgpgrid.planning.Validity
-        The component's checker; its ``is_valid``, ``motion_valid`` and ``cost`` become
-        OMPL's state validity checker, motion validator and objective.
+        The component's checker; its ``is_valid`` and ``motion_valid`` become OMPL's state
+        validity checker and motion validator.
     planner : str
         A planner of ``ompl.geometric`` (see :func:`available_planners`).
     seed : int
         OMPL's seed.
-    cost : bool
-        Optimise sgpgrid's edge cost (True) or OMPL's path length (False).
+    objective : {"clearance", "length"} or Objective
+        The objective OMPL optimises (as for :class:`~sgpgrid.planning.Planner`): each
+        motion costs what it costs sgpgrid's planner, so ``Plan.objective_value`` compares.
+    clearance_weight : float
+        Of the ``"clearance"`` objective.
     cost_threshold : float, optional
         As for :func:`make_setup` (:data:`FIRST_SOLUTION` stops at the first solution).
 
     Returns
     -------
     OmplSetup
-        Pass it to :func:`solve` with a start, a goal and a time limit.
+        Pass it to :func:`solve` with a start, a goal and a budget.
     """
-    return make_setup(
+    space = PlanningSpace(validity, as_objective(objective, clearance_weight))
+    setup = make_setup(
         validity.lower - validity.component.spacing / 2,
         validity.upper + validity.component.spacing / 2,
         validity.is_valid,
         validity.motion_valid,
-        validity.cost if cost else None,
+        space.cost,
         planner=planner,
         seed=seed,
         cost_threshold=cost_threshold,
     )
+    setup.space = space
+    setup.objective_name = space.objective.name
+    return setup

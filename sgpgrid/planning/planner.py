@@ -1,90 +1,311 @@
-"""``plan``: an anytime, singularity-free path between two poses of one component.
+"""``Planner`` and ``plan``: anytime, singularity-free paths between poses of one component.
 
-The query (paper section 4, Algorithm 1): check the direct motion start -> goal; otherwise
-grow a PRM* roadmap in the start's component in batches (doubling), joining start and goal to
-their nearest nodes, and take the cheapest path by Dijkstra. The first path is returned at
-once with ``time_limit=0``; otherwise sampling continues until the budget and the best path
-is kept. The path is then smoothed and densely re-checked (:mod:`sgpgrid.planning.smoothing`).
-
-Roadmaps are kept per component (and seed and cost settings) in this process, so the next
-query in the same component starts from the roadmap the last one left.
+A :class:`Planner` owns one component's state, as an OMPL planner owns its data: the
+:class:`~sgpgrid.planning.Validity` (the component's cells and clearance, read from the
+store once), the objective, the PRM* roadmap and the lattice guide's arrays. Each
+:meth:`Planner.solve` runs the anytime search of :mod:`sgpgrid.planning.search` on them and
+leaves the roadmap grown for the next query; two planners share nothing. :func:`plan` is
+the one-call form: a new planner per call. The path found is then smoothed and densely
+re-checked (:mod:`sgpgrid.planning.smoothing`).
 """
 
 from __future__ import annotations
 
-import math
-import time
-from collections import OrderedDict
-
 import numpy as np
 
-from sgpgrid.errors import NoPathFoundError
-from sgpgrid.planning._kernels.cellset import find_cell
-from sgpgrid.planning.checks import checked_pose, component_of, same_component
+from sgpgrid.errors import DisconnectedError, InputError
+from sgpgrid.planning import stored
+from sgpgrid.planning.checks import as_workspace, checked_pose, component_of, same_component
 from sgpgrid.planning.component import require_planning_stages
-from sgpgrid.planning.guide import guide_waypoints
+from sgpgrid.planning.guide import GuideScratch
+from sgpgrid.planning.objective import DEFAULT_CLEARANCE_WEIGHT, as_objective
 from sgpgrid.planning.result import Plan
 from sgpgrid.planning.roadmap import Roadmap
-from sgpgrid.planning.smoothing import smooth
-from sgpgrid.planning.validity import DEFAULT_CLEARANCE_WEIGHT, Validity
-from sgpgrid.store import Execution, writer_lock
-from sgpgrid.store.codecs import RECORD_CONFIG, record_codec
-from sgpgrid.workspace import Workspace
-
-FIRST_BATCH = 32
-MAX_BATCH = 4096
-MIN_BATCH = 8  # near the deadline batches shrink to fit the time left, down to this
-BUDGET_MARGIN = 1.5  # a sample costs more as the roadmap grows (k ~ log n, larger trees)
-_ROADMAPS: OrderedDict = OrderedDict()  # (store, hash, component, seed, weight) -> Roadmap
-_VALIDITY: OrderedDict = OrderedDict()  # (store, hash, component, weight) -> Validity
-_CACHE_SIZE = 4
-ROADMAP_GROUP = "roadmap"
+from sgpgrid.planning.search import Search, check_budget
+from sgpgrid.planning.smoothing import smoothed_path
+from sgpgrid.planning.space import PlanningSpace
+from sgpgrid.planning.validity import DEFAULT_SAMPLES_PER_CELL, Validity
 
 
-def plan(
-    workspace: Workspace,
-    start,
-    goal,
-    *,
-    seed: int = 0,
-    time_limit: float = 1.0,
-    iterations: int | None = None,
-    cost: bool = True,
-    clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
-    timeout: float = 60.0,
-    reuse: bool = True,
-    save_roadmap: bool = False,
-    workers: int | None = None,
-) -> Plan:
-    """Plan a smooth singularity-free path from ``start`` to ``goal``.
+class Planner:
+    """An anytime PRM* planner in one component, which keeps its roadmap between queries.
 
     Parameters
     ----------
+    workspace : Workspace or store location
+        A workspace with complete ``evaluate``, ``label`` and ``clearance`` stages.
+    component : int, optional
+        The component to plan in; default: the first query's start's component.
+    objective : {"clearance", "length"} or Objective
+        What a path costs: ``"clearance"`` is the paper's cost, length plus a penalty for
+        low clearance, ``integral (1 + clearance_weight / clearance) ds``; ``"length"`` is
+        the length alone, whose shortest paths hug singularities (paper Fig. 9). Another
+        objective object (see :mod:`sgpgrid.planning.objective`) may be given.
+    seed : int, optional
+        Seed of the roadmap sampler: the same seed and budget give the same paths. Default:
+        one drawn from the operating system, kept as :attr:`seed`.
+    clearance_weight : float
+        ``clearance_weight`` of the ``"clearance"`` objective (unused by the others).
+    samples_per_cell : float
+        Dense samples of the motion check per cell width (at least 10).
+    validity : Validity, optional
+        The component's validity checker and motion validator, if already built (or
+        another with its interface); default: read from the workspace.
+    load_roadmap : bool
+        Start from the roadmap saved in the store for this component, seed and objective
+        (:meth:`save_roadmap`), if there is one.
+    workers, progress, client
+        Threads, a progress bar, or a Dask client for reading the component from the store.
+
+    Attributes
+    ----------
     workspace : Workspace
+    seed : int
+    objective : Objective
+    component : int or None
+        None until the first query binds the planner to the start's component.
+
+    Raises
+    ------
+    StageMissingError
+        If the store lacks a stage planning needs (the message names the command).
+    InputError
+        If the component does not exist, or an argument is out of range.
+
+    Examples
+    --------
+    >>> import tempfile, sgpgrid
+    >>> from sgpgrid import paper
+    >>> grid = sgpgrid.Grid(*zip(*paper.PATH_BOUNDS), 7)
+    >>> ws = sgpgrid.build_workspace(
+    ...     sgpgrid.Mechanism.paper(), grid, tempfile.mkdtemp() + "/ws.zarr",
+    ...     stages=("label", "clearance"), progress=False)
+    >>> planner = sgpgrid.Planner(ws, ws.largest_component(-1), seed=1, progress=False)
+    >>> poses = planner.validity.cell_poses([0, 100, 200, 300])
+    >>> first = planner.solve(poses[0], poses[1], time_limit=0, max_samples=64)
+    >>> second = planner.solve(poses[2], poses[3], time_limit=0, max_samples=64)
+    >>> planner.samples == first.samples + second.samples  # one roadmap, grown by both
+    True
+    >>> (first.aspect, first.component) == (-1, planner.component)
+    True
+    """
+
+    def __init__(
+        self,
+        workspace,
+        component: int | None = None,
+        *,
+        objective="clearance",
+        seed: int | None = None,
+        clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+        samples_per_cell: float = DEFAULT_SAMPLES_PER_CELL,
+        validity=None,
+        load_roadmap: bool = False,
+        workers: int | None = None,
+        progress: bool = True,
+        client=None,
+    ):
+        self.workspace = as_workspace(workspace)
+        require_planning_stages(self.workspace)
+        self.objective = as_objective(objective, clearance_weight)
+        self.seed = _seed(seed)
+        self._options = {
+            "samples_per_cell": samples_per_cell,
+            "workers": workers,
+            "progress": progress,
+            "client": client,
+        }
+        self._load = bool(load_roadmap)
+        self.component = None
+        self._space = self._roadmap = self._scratch = None
+        if validity is not None:
+            if component is not None and int(component) != validity.component.id:
+                raise InputError(
+                    f"component {component} given with the validity of component "
+                    f"{validity.component.id}"
+                )
+            self._bind(validity.component.id, validity)
+        elif component is not None:
+            self._bind(component)
+
+    # -- what it holds -----------------------------------------------------------------------
+    @property
+    def validity(self) -> Validity:
+        """The component's validity checker and motion validator (after the first query
+        when no component was given)."""
+        self._require_bound()
+        return self._space.validity
+
+    @property
+    def space(self) -> PlanningSpace:
+        """The validity and the objective: what the search consumes."""
+        self._require_bound()
+        return self._space
+
+    @property
+    def roadmap(self) -> Roadmap | None:
+        """The roadmap grown so far (None before the component is known)."""
+        return self._roadmap
+
+    @property
+    def samples(self) -> int:
+        """Samples drawn into the roadmap by every query so far (or by the saved roadmap)."""
+        return 0 if self._roadmap is None else int(self._roadmap.samples)
+
+    def __repr__(self) -> str:
+        nodes = 0 if self._roadmap is None else len(self._roadmap)
+        return (
+            f"Planner({self.workspace.location!r}, component={self.component}, "
+            f"objective={self.objective.name!r}, seed={self.seed}, roadmap nodes={nodes})"
+        )
+
+    # -- queries -----------------------------------------------------------------------------
+    def solve(self, start, goal, *, time_limit: float = 1.0, max_samples=None, smooth=True) -> Plan:
+        """Plan a singularity-free path from ``start`` to ``goal`` in the planner's component.
+
+        Parameters
+        ----------
+        start, goal : array_like, 6 values
+            Poses (x, y, z, alpha, beta, gamma; radians) inside the grid, anywhere in their
+            cells.
+        time_limit : float
+            Seconds after which the search stops improving the path; 0 returns the first
+            path. The search for a first path is not cut short by it (only by
+            ``max_samples``).
+        max_samples : int, optional
+            Stop after this many samples (cells drawn into the roadmap by this query).
+        smooth : bool
+            Lay a cubic spline through the path (paper section 4.2); False returns the
+            piecewise-linear path (10 poses per cell width).
+
+        Returns
+        -------
+        Plan
+
+        Raises
+        ------
+        InvalidPoseError
+            Start or goal outside the grid, outside the leg limits, or singular.
+        DisconnectedError
+            Start and goal in different aspects or components, or not in the planner's.
+        NoPathFoundError
+            No path within ``max_samples``.
+        InputError
+            An invalid budget: ``time_limit`` negative, NaN or infinite, ``max_samples`` not
+            a non-negative integer.
+        """
+        check_budget(time_limit, max_samples)
+        start = checked_pose(self.workspace, start, "start")
+        goal = checked_pose(self.workspace, goal, "goal")
+        start_component = self._component_holding(start, "start")
+        same_component(self.workspace, start_component, self._component_holding(goal, "goal"))
+        if self.component is None:
+            self._bind(start_component)
+        elif start_component != self.component:
+            raise DisconnectedError(
+                f"start and goal lie in component {start_component}, but this planner plans "
+                f"in component {self.component}: no singularity-free path joins them to it; "
+                "use a Planner of their component"
+            )
+        budget = {"time_limit": time_limit, "max_samples": max_samples, "smooth": smooth}
+        return self._run(start, goal, **budget)
+
+    def _run(self, start, goal, *, time_limit=1.0, max_samples=None, smooth=True, last=None):
+        """:meth:`solve` for poses already known valid in the component (no checks).
+
+        ``last``, a pose joined to ``goal`` by a valid straight motion, is appended after
+        ``goal``: the assembly-mode change plans to the target's nearest node, then a line
+        reaches the target (paper Eq. 27).
+        """
+        self._require_bound()
+        space = self._space
+        search = Search(space, self._roadmap, start, goal, time_limit, max_samples, self._scratch)
+        waypoints = search.run()
+        value = search.best_cost
+        if last is not None:
+            value += space.cost(goal, last)
+            waypoints = np.vstack([waypoints, np.asarray(last, np.float64)[None]])
+        path, smoothed, steps = smoothed_path(waypoints, space, spline=bool(smooth))
+        if steps is not None:
+            value = float(np.sum(steps))  # the spline's own value, step by step
+        return _result(space, search, waypoints, path, smoothed, value, self.seed)
+
+    # -- the store ---------------------------------------------------------------------------
+    def save_roadmap(self) -> None:
+        """Keep the roadmap in the store (``roadmap/``), for a later planner with the same
+        component, seed and objective (``load_roadmap=True``)."""
+        self._require_bound()
+        stored.save_roadmap(self.workspace, self._roadmap, self._stored_name())
+
+    def _stored_name(self) -> str:
+        return stored.roadmap_name(self.component, self.seed, self.objective.key)
+
+    def _bind(self, component: int, validity=None) -> None:
+        """Read ``component`` (unless its validity is given) and start its roadmap."""
+        if validity is None:
+            validity = Validity(self.workspace, component, **self._options)
+        self.component = int(validity.component.id)
+        self._space = PlanningSpace(validity, self.objective)
+        self._scratch = GuideScratch(len(validity.component))
+        loaded = None
+        if self._load:
+            loaded = stored.load_roadmap(self.workspace, self._space, self._stored_name())
+        self._roadmap = loaded if loaded is not None else Roadmap(self._space, seed=self.seed)
+
+    def _require_bound(self) -> None:
+        if self._space is None:
+            raise InputError("this planner has no component yet: give one, or solve a query first")
+
+    def _component_holding(self, pose, name: str) -> int:
+        """The component of ``pose``'s cell: the planner's own without reading the store
+        when the pose lies in it, else read from the labels."""
+        space = self._space
+        if space is not None and int(self.workspace.mechanism.state(pose)) == space.aspect:
+            if space.validity.holds_cell_of(pose):
+                return self.component
+        return component_of(self.workspace, pose, name)
+
+
+def plan(
+    workspace,
+    start,
+    goal,
+    *,
+    objective="clearance",
+    seed: int | None = None,
+    time_limit: float = 1.0,
+    max_samples: int | None = None,
+    smooth: bool = True,
+    clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+    load_roadmap: bool = False,
+    save_roadmap: bool = False,
+    workers: int | None = None,
+    progress: bool = True,
+    client=None,
+) -> Plan:
+    """Plan a smooth singularity-free path from ``start`` to ``goal`` (paper section 4).
+
+    The one-call form of :class:`Planner`: a planner in the start's component, one query.
+    The search checks the direct motion, then seeds a PRM* roadmap with a lattice path and
+    grows it, keeping the cheapest path under ``objective``; the path is smoothed and
+    densely re-checked.
+
+    Parameters
+    ----------
+    workspace : Workspace or store location
         A workspace with complete ``evaluate``, ``label`` and ``clearance`` stages.
     start, goal : array_like, 6 values
         Poses (x, y, z, alpha, beta, gamma; radians) inside the grid, anywhere in their cells.
-    seed : int
-        Seed of the roadmap sampler: the same seed gives the same path.
-    time_limit : float
-        Seconds to improve the path after the first one is found; 0 returns the first path.
-    iterations : int, optional
-        Stop after this many samples (with or without ``time_limit``).
-    cost : bool
-        Penalise low clearance (True) or minimise length alone (False; paths then hug
-        singularities, paper Fig. 9).
-    clearance_weight : float
-        ``w`` of the edge cost ``integral (1 + w / clearance) ds`` when ``cost`` is True.
-    timeout : float
-        Seconds after which the search for a first path gives up.
-    reuse : bool
-        Start from the roadmap an earlier query in this component left (same seed and cost);
-        the component's cells are read from the store once either way. A roadmap saved in
-        the store (``save_roadmap``) is taken up too, by any process.
+    objective, seed, clearance_weight
+        As for :class:`Planner`.
+    time_limit, max_samples, smooth
+        As for :meth:`Planner.solve`.
+    load_roadmap : bool
+        Start from the roadmap saved in the store for this component, seed and objective.
     save_roadmap : bool
         Keep the roadmap in the store (``roadmap/``) after the query, for later processes.
-    workers : int, optional
-        Threads for reading the component from the store.
+    workers, progress, client
+        Threads, a progress bar, or a Dask client for reading the component from the store.
 
     Returns
     -------
@@ -99,273 +320,56 @@ def plan(
     StageMissingError
         The store lacks a stage planning needs (the message names the command).
     NoPathFoundError
-        No path was found within ``timeout`` or ``iterations``.
+        No path was found within ``max_samples``.
+    InputError
+        An invalid budget, objective or seed.
+
+    Examples
+    --------
+    >>> import tempfile, numpy as np, sgpgrid
+    >>> from sgpgrid import paper
+    >>> grid = sgpgrid.Grid(*zip(*paper.PATH_BOUNDS), 7)
+    >>> ws = sgpgrid.build_workspace(
+    ...     sgpgrid.Mechanism.paper(), grid, tempfile.mkdtemp() + "/ws.zarr",
+    ...     stages=("label", "clearance"), progress=False)
+    >>> cells = sgpgrid.Validity(ws, ws.largest_component(1), progress=False)
+    >>> start, goal = cells.cell_poses([0, len(cells.component) - 1])
+    >>> result = sgpgrid.plan(ws, start, goal, seed=0, time_limit=0, progress=False)
+    >>> bool(np.all(np.sign(result.det_b) == result.aspect))  # singularity-free
+    True
+    >>> by_length = sgpgrid.plan(ws, start, goal, objective="length", seed=0, time_limit=0,
+    ...                          progress=False)
+    >>> by_length.objective, bool(np.isclose(by_length.objective_value, by_length.length))
+    ('length', True)
     """
-    require_planning_stages(workspace)
-    start = checked_pose(workspace, start, "start")
-    goal = checked_pose(workspace, goal, "goal")
-    component = _kept_component_of(workspace, start) or component_of(workspace, start, "start")
-    goal_component = _kept_component_of(workspace, goal) or component_of(workspace, goal, "goal")
-    same_component(workspace, component, goal_component)
-    result = plan_in_component(
+    check_budget(time_limit, max_samples)
+    planner = Planner(
         workspace,
-        component,
-        start,
-        goal,
+        objective=objective,
         seed=seed,
-        time_limit=time_limit,
-        iterations=iterations,
-        cost=cost,
         clearance_weight=clearance_weight,
-        timeout=timeout,
-        reuse=reuse,
+        load_roadmap=load_roadmap,
         workers=workers,
+        progress=progress,
+        client=client,
     )
+    budget = {"time_limit": time_limit, "max_samples": max_samples, "smooth": smooth}
+    result = planner.solve(start, goal, **budget)
     if save_roadmap:
-        save_roadmap_to_store(workspace, component, seed, float(clearance_weight) if cost else 0.0)
+        planner.save_roadmap()
     return result
 
 
-def plan_in_component(
-    workspace,
-    component,
-    start,
-    goal,
-    *,
-    seed=0,
-    time_limit=1.0,
-    iterations=None,
-    cost=True,
-    clearance_weight=DEFAULT_CLEARANCE_WEIGHT,
-    timeout=60.0,
-    reuse=True,
-    workers=None,
-    last=None,
-) -> Plan:
-    """:func:`plan` for checked poses in ``component``; ``last`` is appended after ``goal``.
-
-    ``last`` (a pose joined to ``goal`` by a valid straight motion) serves the assembly-mode
-    change: the roadmap plans to the target's nearest node, then a line reaches the target
-    (paper Eq. 27).
-    """
-    weight = float(clearance_weight) if cost else 0.0
-    validity, roadmap = _roadmap(workspace, component, seed, weight, reuse, workers)
-    search = _Search(validity, roadmap, start, goal, time_limit, iterations, timeout)
-    waypoints = search.run()
-    if last is not None:
-        search.best_cost += validity.cost(goal, last)
-        waypoints = np.vstack([waypoints, np.asarray(last, np.float64)[None]])
-    path, smoothed = smooth(waypoints, validity)
-    return _result(validity, search, waypoints, path, smoothed)
+def _seed(seed) -> int:
+    if seed is None:
+        return int(np.random.SeedSequence().generate_state(1, np.uint32)[0])
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed must be a non-negative integer or None, got {seed!r}")
+    return int(seed)
 
 
-def component_validity(
-    workspace, component, *, cost=True, clearance_weight=DEFAULT_CLEARANCE_WEIGHT, workers=None
-) -> Validity:
-    """The :class:`Validity` of ``component`` (read from the store once, then kept)."""
-    weight = float(clearance_weight) if cost else 0.0
-    key = (workspace.location, workspace.hash, component, weight)
-    if key not in _VALIDITY:
-        _VALIDITY[key] = Validity(
-            workspace, component, clearance_weight=weight, execution=Execution(workers, False)
-        )
-    _VALIDITY.move_to_end(key)
-    while len(_VALIDITY) > _CACHE_SIZE:
-        _VALIDITY.popitem(last=False)
-    return _VALIDITY[key]
-
-
-def _kept_component_of(workspace, pose) -> int | None:
-    """The id of a kept component holding ``pose``'s cell in the pose's aspect, else None.
-
-    Saves reading (and decoding) a labels chunk per query (30 ms on the 21^6 grid) when
-    the query lies in a component an earlier query read.
-    """
-    aspect = int(workspace.mechanism.state(pose))
-    flat = int(np.ravel_multi_index(workspace.grid.nearest_node(pose), workspace.grid.shape))
-    for (location, definition, component, _), validity in reversed(_VALIDITY.items()):
-        if (location, definition) == (workspace.location, workspace.hash):
-            cells = validity.component.cells
-            if validity.aspect == aspect and find_cell(cells, np.int64(flat)) >= 0:
-                return component
-    return None
-
-
-def _roadmap(workspace, component, seed, weight, reuse, workers):
-    """The kept roadmap of (component, seed, cost), or a new one if ``reuse`` is False."""
-    validity = component_validity(workspace, component, clearance_weight=weight, workers=workers)
-    key = (workspace.location, workspace.hash, component, int(seed), weight)
-    if reuse and key in _ROADMAPS:
-        _ROADMAPS.move_to_end(key)
-        return validity, _ROADMAPS[key]
-    stored = (
-        load_roadmap_from_store(workspace, validity, component, seed, weight) if reuse else None
-    )
-    _ROADMAPS[key] = stored or Roadmap(validity, seed=seed)
-    while len(_ROADMAPS) > _CACHE_SIZE:
-        _ROADMAPS.popitem(last=False)
-    return validity, _ROADMAPS[key]
-
-
-def _roadmap_key(component, seed, weight) -> str:
-    return f"{ROADMAP_GROUP}/component{component}_seed{int(seed)}_weight{weight:g}"
-
-
-def save_roadmap_to_store(workspace, component, seed, weight) -> None:
-    """Write the kept roadmap of (component, seed, weight) under ``roadmap/`` in the store."""
-    key = (workspace.location, workspace.hash, component, int(seed), float(weight))
-    arrays, scalars = _ROADMAPS[key].state()
-    with writer_lock(workspace.store):
-        group = workspace.group.require_group(_roadmap_key(component, seed, weight))
-        group.attrs["roadmap"] = {}  # incomplete until the arrays are in
-        for field, values in arrays.items():
-            group.create_array(
-                field,
-                data=values,
-                compressors=record_codec(),
-                config=RECORD_CONFIG,
-                overwrite=True,
-            )
-        group.attrs["roadmap"] = scalars | {"hash": workspace.hash}  # last: marks it whole
-
-
-def load_roadmap_from_store(workspace, validity, component, seed, weight):
-    """The roadmap saved under ``roadmap/`` for (component, seed, weight), or None."""
-    name = _roadmap_key(component, seed, weight)
-    if name not in workspace.group:
-        return None
-    group = workspace.group[name]
-    scalars = dict(group.attrs).get("roadmap")
-    if not scalars or scalars.get("hash") != workspace.hash:
-        return None  # never finished writing, or another definition's
-    fields = ("positions", "tried", "first", "second", "costs")
-    return Roadmap.restore(validity, {f: group[f][...] for f in fields}, scalars)
-
-
-def clear_roadmaps() -> None:
-    """Forget every roadmap (and component) kept for later queries."""
-    _ROADMAPS.clear()
-    _VALIDITY.clear()
-
-
-class _Search:
-    """The anytime loop of one query: grow, connect, shortest path, keep the best."""
-
-    def __init__(self, validity, roadmap, start, goal, time_limit, iterations, timeout):
-        self.validity, self.roadmap = validity, roadmap
-        self.start, self.goal = start, goal
-        self.time_limit, self.iterations, self.timeout = float(time_limit), iterations, timeout
-        self.history: list[tuple[float, int, float]] = []
-        self.best_cost, self.best_nodes = math.inf, None
-        self.first_seconds = self.first_iteration = self.best_iteration = None
-        self.samples_before = roadmap.samples
-        self._per_sample = None  # seconds per sample of the last batch (grow + connect + path)
-
-    @property
-    def samples(self) -> int:
-        return self.roadmap.samples - self.samples_before
-
-    def run(self) -> np.ndarray:
-        """Search until the budget; return the best waypoints (start, nodes, goal).
-
-        First paths: the direct motion, else the cell-graph guide, else roadmap batches.
-        """
-        self.started = time.perf_counter()
-        direct = self.validity.cost(self.start, self.goal)  # paper Algorithm 1: Path(N0, N1)
-        self._offer(direct, [0, 1] if np.isfinite(direct) else None, n=0)
-        start_edges, goal_edges = {}, {}
-        guided = False
-        if self.best_nodes is None and not len(self.roadmap):
-            guided = True  # an empty roadmap: the cell graph gives a first path fastest
-            self._guide()
-        batch = 0 if len(self.roadmap) else FIRST_BATCH
-        while not self._done() and not self._exhausted():
-            began, drawn = time.perf_counter(), self.samples
-            batch = self._fit_budget(batch)
-            if batch < 0:
-                break  # the next batch would overrun the budget
-            if batch:
-                self.roadmap.grow(batch)
-            self.roadmap.query_edges(self.start, start_edges)
-            self.roadmap.query_edges(self.goal, goal_edges)
-            cost, nodes = self.roadmap.shortest(start_edges, goal_edges, direct)
-            self._offer(cost, nodes, n=len(self.roadmap))
-            if self.samples > drawn:
-                self._per_sample = (time.perf_counter() - began) / (self.samples - drawn)
-            if self.best_nodes is None and not guided:
-                guided = True  # the first batch did not connect: a narrow passage, likely
-                self._guide()
-            batch = min(2 * batch, MAX_BATCH) if batch else FIRST_BATCH
-        self.seconds = time.perf_counter() - self.started
-        if self.best_nodes is None:
-            raise NoPathFoundError(
-                f"no path found after {self.samples} samples in {self.seconds:.3g} s "
-                f"(timeout {self.timeout} s, iterations {self.iterations}); the component has "
-                f"{len(self.validity.component)} cells: raise the budget or refine the grid"
-            )
-        return self.best_nodes
-
-    def _guide(self) -> None:
-        """Offer the lattice-guided path (:mod:`sgpgrid.planning.guide`); keep its nodes."""
-        found = guide_waypoints(self.validity, self.start, self.goal)
-        if found is None:
-            return
-        waypoints, positions = found
-        # a few edges: one serial check each (a parallel batch call costs a thread launch)
-        steps = zip(waypoints[:-1], waypoints[1:], strict=True)
-        cost = sum(self.validity.cost(a, b) for a, b in steps)
-        if np.isfinite(cost):
-            self._offer_poses(cost, waypoints)
-        self.roadmap.add_cells(positions)
-
-    def _offer(self, cost, nodes, n: int) -> None:
-        """Keep ``nodes`` (vertex ids; ``n`` and ``n + 1`` are start and goal) if cheaper."""
-        if nodes is None or cost >= self.best_cost * (1 - 1e-12):
-            return
-        elapsed = time.perf_counter() - self.started
-        # as poses now: the vertex ids of start and goal move when the roadmap grows
-        ends = {n: self.start, n + 1: self.goal}
-        poses = np.array([ends[j] if j in ends else self.roadmap.nodes[j] for j in nodes])
-        self._record(cost, poses, elapsed)
-
-    def _offer_poses(self, cost, poses) -> None:
-        if cost < self.best_cost * (1 - 1e-12):
-            self._record(cost, poses, time.perf_counter() - self.started)
-
-    def _record(self, cost, poses, elapsed) -> None:
-        if self.best_nodes is None:
-            self.first_seconds, self.first_iteration = elapsed, self.samples
-        self.best_cost, self.best_nodes, self.best_iteration = cost, poses, self.samples
-        self.history.append((elapsed, self.samples, cost))
-
-    def _fit_budget(self, batch: int) -> int:
-        """``batch``, cut to the iterations left and to what the time left allows at the last
-        batch's seconds per sample; -1 if not even a small batch fits in the time left."""
-        if self.iterations is not None:
-            batch = min(batch, self.iterations - self.samples)
-        if batch == 0 or self._per_sample is None:
-            return batch
-        limit = self.timeout if self.best_nodes is None else self.time_limit
-        left = limit - (time.perf_counter() - self.started)
-        fits = int(left / (BUDGET_MARGIN * self._per_sample))
-        if fits < min(batch, MIN_BATCH):
-            return -1
-        return min(batch, fits)
-
-    def _done(self) -> bool:
-        elapsed = time.perf_counter() - self.started
-        if self.iterations is not None and self.samples >= self.iterations:
-            return True
-        if self.best_nodes is None:
-            return elapsed >= self.timeout
-        return elapsed >= self.time_limit
-
-    def _exhausted(self) -> bool:
-        # every cell has been drawn many times over: the roadmap holds the whole component
-        return self.roadmap.samples >= 50 * len(self.validity.component) + MAX_BATCH
-
-
-def _result(validity, search, waypoints, path, smoothed) -> Plan:
+def _result(space, search, waypoints, path, smoothed, value, seed) -> Plan:
+    validity = space.validity
     mech = validity.mechanism
     length = float(np.sum(np.linalg.norm(np.diff(validity.to_index(path), axis=0), axis=1)))
     return Plan(
@@ -375,14 +379,16 @@ def _result(validity, search, waypoints, path, smoothed) -> Plan:
         clearance=validity.clearance(path),
         waypoints=waypoints,
         length=length,
-        cost=float(search.best_cost),
+        objective=space.objective.name,
+        objective_value=float(value),
         first_path_seconds=float(search.first_seconds),
         seconds=float(search.seconds),
-        iterations=int(search.samples),
-        first_path_iteration=int(search.first_iteration),
-        best_iteration=int(search.best_iteration),
+        samples=int(search.samples),
+        first_path_samples=int(search.first_samples),
+        best_samples=int(search.best_samples),
         smoothed=bool(smoothed),
         component=int(validity.component.id),
         aspect=int(validity.aspect),
+        seed=int(seed),
         history=list(search.history),
     )

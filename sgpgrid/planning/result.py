@@ -16,12 +16,14 @@ _AXES = ("x", "y", "z", "alpha", "beta", "gamma")
 
 @dataclass(frozen=True, eq=False)
 class Plan:
-    """A singularity-free trajectory from start to goal.
+    """A singularity-free trajectory from start to goal: one result type for every planner.
 
     Attributes
     ----------
     path : (k, 6) ndarray
-        Poses (radians) from the start to the goal, both exact; densely validated.
+        Poses (radians) from the start to the goal, both exact. sgpgrid's planner returns
+        it densely validated (at least 10 poses per cell width, each step a valid motion);
+        the OMPL adapter returns OMPL's waypoints, each step a motion its validator passed.
     legs : (k, 6) ndarray
         Leg lengths along the path (joint space).
     det_b : (k,) ndarray
@@ -32,18 +34,48 @@ class Plan:
         Start, the roadmap nodes used, goal.
     length : float
         Length of ``path`` in cell widths (index space).
-    cost : float
-        Roadmap cost of the waypoint path (length plus the clearance penalty).
+    objective : str
+        The objective's name: ``"clearance"`` (length plus the clearance penalty, the
+        paper's cost) or ``"length"``.
+    objective_value : float
+        The objective's value of ``path`` (for ``"length"``, ``length``).
     first_path_seconds, seconds : float
-        When the first path was found; total time of the query.
-    iterations, first_path_iteration, best_iteration : int
-        Samples drawn in total, when the first path was found, when the best was.
+        When the first path was found and when the search ended, in seconds from its start
+        (smoothing comes after; for the OMPL adapter, the whole call).
+    samples, first_path_samples, best_samples : int
+        Samples drawn by the query in total, when the first path was found, when the best
+        was (0: the direct motion or the lattice guide gave it).
     smoothed : bool
         True if ``path`` is the cubic spline; False if the piecewise-linear path.
     component, aspect : int
         The component planned in and its aspect.
-    history : list of (seconds, iteration, cost)
-        Every improvement of the best cost.
+    seed : int
+        The seed of the sampler: the same seed and budget give the same path.
+    planner : str
+        ``"sgpgrid"``, or ``"ompl:<planner>"`` for the OMPL adapter.
+    history : list of (seconds, samples, objective value)
+        Every improvement of the best waypoint path during the search (``path`` is the last
+        one smoothed, so its value may differ slightly from the last entry's).
+
+    Examples
+    --------
+    >>> import tempfile, numpy as np, sgpgrid
+    >>> from sgpgrid import paper
+    >>> grid = sgpgrid.Grid(*zip(*paper.PATH_BOUNDS), 7)
+    >>> ws = sgpgrid.build_workspace(
+    ...     sgpgrid.Mechanism.paper(), grid, tempfile.mkdtemp() + "/ws.zarr",
+    ...     stages=("label", "clearance"), progress=False)
+    >>> planner = sgpgrid.Planner(ws, ws.largest_component(1), seed=0, progress=False)
+    >>> start, goal = planner.validity.cell_poses([0, len(planner.validity.component) - 1])
+    >>> result = planner.solve(start, goal, time_limit=0)
+    >>> result.objective, result.planner, result.path.shape[1]
+    ('clearance', 'sgpgrid', 6)
+    >>> bool(np.array_equal(result.path[0], start) and np.array_equal(result.path[-1], goal))
+    True
+    >>> bool(result.objective_value >= result.length > 0)
+    True
+    >>> sorted(result.summary())[:4]
+    ['aspect', 'best_samples', 'component', 'first_path_samples']
     """
 
     path: np.ndarray
@@ -52,20 +84,25 @@ class Plan:
     clearance: np.ndarray
     waypoints: np.ndarray
     length: float
-    cost: float
+    objective: str
+    objective_value: float
     first_path_seconds: float
     seconds: float
-    iterations: int
-    first_path_iteration: int
-    best_iteration: int
+    samples: int
+    first_path_samples: int
+    best_samples: int
     smoothed: bool
     component: int
     aspect: int
+    seed: int
+    planner: str = "sgpgrid"
     history: list = field(default_factory=list)
 
     @property
     def min_clearance(self) -> float:
-        return float(np.nanmin(self.clearance)) if self.clearance.size else float("nan")
+        """The smallest clearance along the path (NaN if none is known)."""
+        known = self.clearance[np.isfinite(self.clearance)]
+        return float(known.min()) if known.size else float("nan")
 
     def summary(self) -> dict:
         """The scalar figures, as a JSON-ready dict."""

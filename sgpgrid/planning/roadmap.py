@@ -1,8 +1,8 @@
 """PRM* roadmap over one component: sampled cells, k-nearest edges, shortest paths.
 
-The roadmap knows nothing of the store: it consumes a *space* with the interface of
-:class:`~sgpgrid.planning.validity.Validity` (``sample_positions``/``cell_poses`` to draw
-nodes, ``to_index`` for the metric, ``check_edges`` for validity and cost).
+The roadmap knows nothing of the store: it consumes a *space*
+(:class:`~sgpgrid.planning.space.PlanningSpace`: ``component`` and ``cell_poses`` to draw
+nodes, ``to_index`` for the metric, ``check_edges`` for motion validity and cost).
 
 Nodes are cells of the component drawn uniformly (an index into the component's sorted
 cells, so no sample is rejected), placed at the cells' nodes. Each new node is joined to its
@@ -36,7 +36,7 @@ class Roadmap:
     Parameters
     ----------
     space
-        The validity/cost interface (a :class:`~sgpgrid.planning.validity.Validity`).
+        The validity and cost interface (a :class:`~sgpgrid.planning.space.PlanningSpace`).
     seed : int
         Seed of the node sampler: the same seed gives the same roadmap.
     """
@@ -54,7 +54,7 @@ class Roadmap:
         self.second = np.zeros(0, np.int64)
         self.costs = np.zeros(0)
         self._tree = None
-        self.samples = 0  # cells drawn, duplicates included (the paper's iterations)
+        self.samples = 0  # cells drawn, duplicates included (the paper counts iterations)
 
     def __len__(self) -> int:
         return int(self.nodes.shape[0])

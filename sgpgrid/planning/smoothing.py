@@ -31,13 +31,23 @@ VIA_POINTS = 9  # paper section 4.2.2
 ATTEMPTS = 4  # 9, 18, 36, 72 via points, then the linear path
 
 
-def path_valid(validity, path: np.ndarray) -> bool:
-    """Every pose valid and every step between consecutive poses a valid motion."""
-    if not np.all(validity.is_valid_batch(path)):
-        return False
+def path_steps(space, path: np.ndarray) -> np.ndarray | None:
+    """The cost of each step between consecutive poses of ``path``, each step as a straight
+    motion; None if a pose is invalid or a step is not a valid motion.
+
+    ``space`` is a :class:`~sgpgrid.planning.space.PlanningSpace` (costs under its objective)
+    or a :class:`~sgpgrid.planning.Validity` (costs are lengths in cell widths).
+    """
+    if not np.all(space.is_valid_batch(path)):
+        return None
     m = path.shape[0]
-    steps = validity.check_edges(path, np.arange(m - 1), np.arange(1, m))
-    return bool(np.all(np.isfinite(steps)))
+    steps = space.check_edges(path, np.arange(m - 1), np.arange(1, m))
+    return steps if np.all(np.isfinite(steps)) else None
+
+
+def path_valid(space, path: np.ndarray) -> bool:
+    """Every pose valid and every step between consecutive poses a valid motion."""
+    return path_steps(space, path) is not None
 
 
 def linear_path(waypoints: np.ndarray, spacing: np.ndarray, steps_per_cell: float) -> np.ndarray:
@@ -63,16 +73,17 @@ def dense_samples(curve, count: int, spacing: np.ndarray, per_cell: float) -> np
         samples = 2 * samples
 
 
-def smooth(waypoints, validity, *, vias: int = VIA_POINTS, steps_per_cell: float = STEPS_PER_CELL):
+def smooth(waypoints, space, *, vias: int = VIA_POINTS, steps_per_cell: float = STEPS_PER_CELL):
     """Smooth a valid waypoint path; return ``(path, smoothed)``.
 
     Parameters
     ----------
     waypoints : (k, 6) ndarray
         Start, roadmap nodes, goal: consecutive pairs are valid motions.
-    validity
-        A :class:`~sgpgrid.planning.validity.Validity` (its ``is_valid_batch``, the grid's
-        ``spacing`` and ``samples_per_cell`` are used).
+    space
+        A :class:`~sgpgrid.planning.Validity` or a
+        :class:`~sgpgrid.planning.space.PlanningSpace` (its ``is_valid_batch``,
+        ``check_edges``, the component's ``spacing`` and ``samples_per_cell`` are used).
     vias : int
         Via points of the first spline (more on retries).
     steps_per_cell : float
@@ -85,26 +96,41 @@ def smooth(waypoints, validity, *, vias: int = VIA_POINTS, steps_per_cell: float
     smoothed : bool
         False if no spline passed and ``path`` is the piecewise-linear path.
     """
-    spacing = validity.component.spacing
-    per_cell = validity.samples_per_cell
+    path, smoothed, _ = smoothed_path(waypoints, space, vias=vias, steps_per_cell=steps_per_cell)
+    return path, smoothed
+
+
+def smoothed_path(
+    waypoints,
+    space,
+    *,
+    vias: int = VIA_POINTS,
+    steps_per_cell: float = STEPS_PER_CELL,
+    spline: bool = True,
+):
+    """:func:`smooth`, and the cost of each step of a spline path (None for the linear path,
+    whose cost is its waypoint path's); ``spline=False`` returns the linear path at once."""
+    spacing = space.component.spacing
+    per_cell = space.samples_per_cell
     dense = linear_path(np.asarray(waypoints, np.float64), spacing, steps_per_cell)
     count = dense.shape[0]
-    for kind in (CubicSpline, PchipInterpolator):
+    for kind in (CubicSpline, PchipInterpolator) if spline else ():
         for attempt in range(ATTEMPTS):
             via = vias * 2**attempt
             if via + 2 >= count:
                 break  # the spline would pass through every linear point: nothing to smooth
             knots = np.unique(np.round(np.linspace(0, count - 1, via + 2)).astype(np.int64))
-            spline = kind(knots, dense[knots], axis=0)
-            path = dense_samples(spline, count, spacing, per_cell)
+            curve = kind(knots, dense[knots], axis=0)
+            path = dense_samples(curve, count, spacing, per_cell)
             path[0], path[-1] = dense[0], dense[-1]
-            if path_valid(validity, path):
-                return path, True
+            steps = path_steps(space, path)
+            if steps is not None:
+                return path, True, steps
     # The linear path's points are the very samples the motion check validated (the same
     # ceil(s L) + 1 points per segment), so it passes; checked again all the same.
-    if not np.all(validity.is_valid_batch(dense)):
+    if not np.all(space.is_valid_batch(dense)):
         raise NoPathFoundError(
             "the piecewise-linear path failed its dense re-check; this is a bug in the "
             "motion validator, please report it with the query"
         )
-    return dense, False
+    return dense, False, None

@@ -1,4 +1,4 @@
-"""Typed public wrapper of the segment cell walk (see :mod:`walk_kernels` for semantics).
+"""Typed public wrapper of the segment cell walk (see :mod:`sgpgrid.planning._kernels.walk`).
 
 Validates and converts inputs, allocates outputs (retrying when a caller-supplied buffer
 is too small) and returns N-D cell indices, shape ``(k, d)``, for users; the kernels work
@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sgpgrid.errors import InputError
 from sgpgrid.planning._kernels import cellset as wsk
 from sgpgrid.planning._kernels import walk as wk
 from sgpgrid.planning._kernels import walk_batch as wbk
@@ -21,9 +22,9 @@ def as_shape(shape: ArrayLike) -> NDArray[np.int64]:
     """Grid shape as a validated int64 array (every side >= 1, flat indices fit int64)."""
     s = np.asarray(shape, dtype=np.int64).reshape(-1)
     if s.size < 1 or np.any(s < 1):
-        raise ValueError(f"shape must have >= 1 axes, all >= 1; got {shape!r}")
+        raise InputError(f"shape must have >= 1 axes, all >= 1; got {shape!r}")
     if float(np.prod(s.astype(float))) >= MAX_CELLS:
-        raise ValueError(f"grid {shape!r} has too many cells for int64 flat indices")
+        raise InputError(f"grid {shape!r} has too many cells for int64 flat indices")
     return s
 
 
@@ -32,15 +33,15 @@ def _points(p: ArrayLike, d: int, name: str, batch: bool = False) -> NDArray[np.
     q = np.ascontiguousarray(p, dtype=np.float64)
     want = 2 if batch else 1
     if q.ndim != want or q.shape[-1] != d:
-        raise ValueError(f"{name} must have shape {'(m, d)' if batch else '(d,)'} with d={d}")
+        raise InputError(f"{name} must have shape {'(m, d)' if batch else '(d,)'} with d={d}")
     return q
 
 
 def _check(code: int, a: NDArray, b: NDArray) -> None:
     if code == wk.OUTSIDE:
-        raise ValueError(f"segment {a} -> {b} leaves the grid (or has NaN coordinates)")
+        raise InputError(f"segment {a} -> {b} leaves the grid (or has NaN coordinates)")
     if code < 0:
-        raise ValueError(f"walk failed with code {code}")
+        raise InputError(f"walk failed with code {code}")
 
 
 def _unflatten(flat: NDArray[np.int64], shape: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -81,8 +82,8 @@ def walk_cells(
 
     Raises
     ------
-    ValueError
-        If the inputs are malformed or the segment leaves the grid.
+    InputError
+        If the inputs are malformed or the segment leaves the grid (a ``ValueError``).
     """
     s = as_shape(shape)
     a_, b_ = _points(a, s.size, "a"), _points(b, s.size, "b")
@@ -125,7 +126,7 @@ def walk_cells_batch(A: ArrayLike, B: ArrayLike, shape: ArrayLike, *, flat: bool
     s = as_shape(shape)
     A_, B_ = _points(A, s.size, "A", batch=True), _points(B, s.size, "B", batch=True)
     if A_.shape != B_.shape:
-        raise ValueError("A and B must have the same shape")
+        raise InputError("A and B must have the same shape")
     counts = np.empty(A_.shape[0], np.int64)
     wbk.walk_counts(A_, B_, s, counts)
     offsets = np.empty(A_.shape[0] + 1, np.int64)
@@ -157,20 +158,20 @@ def make_cell_set(cells: ArrayLike, shape: ArrayLike, values: ArrayLike | None =
     if c.ndim == 2:
         c = np.ravel_multi_index(tuple(c.T), tuple(s))
     elif c.ndim != 1 or np.any((c < 0) | (c >= np.prod(s))):
-        raise ValueError("cells must be (m, d) indices or (m,) flat indices in the grid")
+        raise InputError("cells must be (m, d) indices or (m,) flat indices in the grid")
     uniq, first = np.unique(c, return_index=True)
     if values is None:
         return uniq.astype(np.int64), None
     v = np.asarray(values, dtype=np.float64).reshape(-1)
     if v.size != c.size or not np.all(np.isfinite(v)):
-        raise ValueError("values must be finite, one per cell")
+        raise InputError("values must be finite, one per cell")
     return uniq.astype(np.int64), np.ascontiguousarray(v[first])
 
 
 def _sorted(cells: ArrayLike) -> NDArray[np.int64]:
     c = np.ascontiguousarray(cells, dtype=np.int64)
     if c.ndim != 1 or (c.size > 1 and np.any(c[1:] <= c[:-1])):
-        raise ValueError("sorted_cells must be strictly increasing and 1-D (make_cell_set)")
+        raise InputError("sorted_cells must be strictly increasing and 1-D (make_cell_set)")
     return c
 
 
@@ -184,14 +185,14 @@ def segment_in_set(a: ArrayLike, b: ArrayLike, shape: ArrayLike, sorted_cells) -
 def segment_cost(a, b, shape, sorted_cells, cell_values) -> float:
     """Integral of the per-cell weight along ``a -> b``; ``inf`` if it leaves the set.
 
-    See :func:`walk_set_kernels.segment_cost`; ``sorted_cells`` and ``cell_values`` come
-    from :func:`make_cell_set`.
+    See :func:`sgpgrid.planning._kernels.cellset.segment_cost`; ``sorted_cells`` and
+    ``cell_values`` come from :func:`make_cell_set`.
     """
     s = as_shape(shape)
     a_, b_ = _points(a, s.size, "a"), _points(b, s.size, "b")
     c, v = _sorted(sorted_cells), np.ascontiguousarray(cell_values, dtype=np.float64)
     if v.shape != c.shape:
-        raise ValueError("cell_values must align with sorted_cells")
+        raise InputError("cell_values must align with sorted_cells")
     return float(wsk.segment_cost(a_, b_, s, c, v))
 
 
@@ -209,7 +210,7 @@ def segment_samples(a: ArrayLike, b: ArrayLike, per_cell: float = 10.0) -> int:
     a_ = np.ascontiguousarray(a, dtype=np.float64).reshape(-1)
     b_ = _points(b, a_.size, "b")
     if not per_cell > 0:
-        raise ValueError("per_cell must be positive")
+        raise InputError("per_cell must be positive")
     return int(wk.segment_samples(a_, b_, float(per_cell)))
 
 
@@ -219,7 +220,7 @@ def segments_cost(A: ArrayLike, B: ArrayLike, shape: ArrayLike, sorted_cells, ce
     A_, B_ = _points(A, s.size, "A", batch=True), _points(B, s.size, "B", batch=True)
     c, v = _sorted(sorted_cells), np.ascontiguousarray(cell_values, dtype=np.float64)
     if v.shape != c.shape:
-        raise ValueError("cell_values must align with sorted_cells")
+        raise InputError("cell_values must align with sorted_cells")
     out = np.empty(A_.shape[0])
     wbk.segments_cost(A_, B_, s, c, v, out)
     return out

@@ -1,22 +1,26 @@
 """Verify a workspace store, and repair it by marking what is damaged for recomputation.
 
-:func:`verify` checks, without writing anything:
+What is checked and what a repair resets derive from the stage registry
+(:mod:`sgpgrid.stages.registry`): each stage's arrays, grid arrays, work records,
+checkpoints, dependencies and own checks. :func:`verify` checks, without writing anything:
 
 * the attributes: the definition's hash matches the definition;
-* the records: every stage marked complete has its arrays and records, the evaluation's
-  per-chunk figures are readable and agree with its stage record, and the component
-  table agrees with the stage record and the evaluation;
-* presence: ``state``, ``labels`` and ``clearance`` hold a chunk exactly where the
-  evaluation recorded a cell of either aspect (:mod:`sgpgrid.store.blocks`), so a
-  lost chunk file is found, not read as zeros;
+* the records: every stage marked complete has its arrays, the evaluation's per-chunk
+  figures (the store's occupancy record, :mod:`sgpgrid.store.occupancy`) are readable and
+  agree with its stage record, and each complete stage's own record checks pass (the
+  component table against the labelling's record and the evaluation);
+* presence: every grid array of a complete stage (``state``, ``labels``, ``clearance`` ...)
+  holds a chunk exactly where the evaluation recorded a cell of either aspect
+  (:mod:`sgpgrid.store.blocks`), so a lost chunk file is found, not read as zeros;
 * content (``checksums=True``): every chunk decodes and passes its crc32c checksum, the
-  state chunk's cell counts equal its record, and labels and clearance are nonzero exactly
-  at the cells of nonzero state; every other array (records, tables, roadmaps) decodes.
+  grid arrays are nonzero exactly at the cells of nonzero state, each stage's own chunk
+  checks pass (the state chunk's cell counts equal its record); every other array
+  (records, tables, roadmaps) decodes.
 
 :func:`repair` deletes the damaged chunks and records and resets the stages that wrote
-them and every stage that depends on them (labels and clearance depend on the whole
-state), so the next run recomputes exactly that: a damaged state chunk is re-evaluated
-alone, the labelling and the clearance are redone.
+them and every stage that depends on them, directly or not (labels and clearance depend
+on the whole state), so the next run recomputes exactly that: a damaged state chunk is
+re-evaluated alone, the stages depending on the evaluation are redone.
 """
 
 from __future__ import annotations
@@ -28,9 +32,11 @@ import numpy as np
 import zarr
 
 from sgpgrid.errors import StoreDamagedError
-from sgpgrid.stages.label import passes as label_passes
+from sgpgrid.stages import registry
+from sgpgrid.stages.registry import StageSpec
 from sgpgrid.store import keyvalue
 from sgpgrid.store.blocks import chunk_key, read_block, read_whole
+from sgpgrid.store.checkpoint import PREFIX as CHECKPOINTS
 from sgpgrid.store.checkpoint import Checkpoint, remove_checkpoint
 from sgpgrid.store.executor import Execution
 from sgpgrid.store.lock import writer_lock
@@ -38,18 +44,10 @@ from sgpgrid.store.occupancy import COUNT_FIELDS
 from sgpgrid.store.occupancy import STAGE as EVALUATE
 from sgpgrid.store.occupancy import occupied as occupied_chunks_of
 from sgpgrid.store.stage import set_stage
-from sgpgrid.workspace.components import ComponentTable
 from sgpgrid.workspace.grid import AXES
-from sgpgrid.workspace.workspace import Workspace, definition_hash
+from sgpgrid.workspace.workspace import Workspace, definition_hash, open_workspace
 
-GRID_ARRAYS = {"state": EVALUATE, "labels": "label", "clearance": "clearance"}
-STAGE_MEMBERS = {
-    EVALUATE: ("state",),
-    "label": ("labels", "components"),
-    "clearance": ("clearance",),
-}
-DEPENDENTS = {EVALUATE: ("label", "clearance"), "label": (), "clearance": ()}
-WORK_MEMBERS = ("checkpoint", "progress", "_label_work", "_clearance_work")
+DERIVED = "derived"  # the "stage" of results computed from the stages: projections, roadmaps
 
 
 @dataclass(frozen=True)
@@ -73,7 +71,6 @@ class Verification:
     location: str
     damage: list[Damage] = field(default_factory=list)
     chunks_read: int = 0
-    notes: list[str] = field(default_factory=list)
 
     @property
     def intact(self) -> bool:
@@ -86,43 +83,75 @@ class Verification:
         lines += [f"  {d}" for d in self.damage[:limit]]
         if len(self.damage) > limit:
             lines.append(f"  ... and {len(self.damage) - limit} more")
-        lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
 
-def verify(workspace: Workspace, *, checksums: bool = True, workers=None, progress=True):
+def verify(workspace, *, checksums: bool = True, workers=None, progress=True) -> Verification:
     """Check a workspace store's arrays, chunks and records; nothing is written.
+
+    What is checked derives from the stage registry (:mod:`sgpgrid.stages.registry`): every
+    complete stage's arrays are present, its grid arrays hold a chunk exactly where the
+    evaluation recorded a cell of either aspect, and its own checks pass.
 
     Parameters
     ----------
-    workspace : Workspace
+    workspace : Workspace, str, Path or zarr.abc.store.Store
+        The workspace, or the location of its store.
     checksums : bool
         Also read every chunk (checksums, decoding, cell counts); False checks the
         attributes, records and chunk presence only (fast: no chunk is read).
-    workers, progress
-        Threads and progress bar for reading the chunks.
+    workers : int, optional
+        Threads for reading the chunks (default ``NUMBA_NUM_THREADS``).
+    progress : bool
+        Show a progress bar.
 
     Returns
     -------
     Verification
+        ``.intact``, ``.damage`` (a list of :class:`Damage`) and ``.report()``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from sgpgrid import Grid, Mechanism, build_workspace, verify
+    >>> grid = Grid([-3, -3, 0], [3, 3, 2], 11)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     ws = build_workspace(Mechanism.paper(), grid, f"{tmp}/ws.zarr", chunks=(4, 4, 4),
+    ...                          progress=False)
+    ...     print(verify(ws, progress=False).intact)
+    ...     lost = sorted(Path(tmp, "ws.zarr", "labels", "c").rglob("*"))[-1]
+    ...     lost.unlink()
+    ...     print(verify(ws, progress=False).damage[0].problem)
+    True
+    chunk file missing
     """
+    if not isinstance(workspace, Workspace):
+        workspace = open_workspace(workspace)
     result = Verification(workspace.location)
     meta = workspace.meta
     if definition_hash(meta["workspace"]) != meta["hash"]:
         result.damage.append(Damage("attributes", None, "definition hash mismatch", EVALUATE))
+    specs = registry.specs()
     counts = _evaluation_record(workspace, result)
-    _check_stage_members(workspace, result)
+    _check_stage_members(workspace, specs, result)
     if counts is not None:
         occupied = occupied_chunks_of(counts)
-        _check_presence(workspace, occupied, counts.done, result)
+        _check_presence(workspace, specs, occupied, counts.done, result)
         if checksums:
-            _check_content(workspace, counts, occupied, result, Execution(workers, progress))
-    if workspace.stage_complete("label"):
-        _check_table(workspace, result)
+            execution = Execution(workers, progress)
+            found = {(d.array, d.chunk) for d in result.damage if d.chunk is not None}
+            _check_content(workspace, specs, counts, occupied, found, result, execution)
+    for spec in specs:
+        if spec.check_store is not None and workspace.stage_complete(spec.name):
+            _add(result, spec, spec.check_store(workspace), None)
     if checksums:
-        _check_other_arrays(workspace, result)
-    _note_checksums(workspace, result)
+        _check_other_arrays(workspace, specs, result)
     return result
+
+
+def _add(result: Verification, spec: StageSpec, problems, chunk) -> None:
+    result.damage.extend(Damage(array, chunk, problem, spec.name) for array, problem in problems)
 
 
 def _evaluation_record(workspace: Workspace, result: Verification):
@@ -133,18 +162,20 @@ def _evaluation_record(workspace: Workspace, result: Verification):
     try:
         counts = Checkpoint(workspace.group, EVALUATE, workspace.chunk_grid, fields=COUNT_FIELDS)
     except StoreDamagedError as exc:
-        result.damage.append(Damage("checkpoint/evaluate", None, _short(exc), EVALUATE))
+        result.damage.append(Damage(f"{CHECKPOINTS}/{EVALUATE}", None, _short(exc), EVALUATE))
         return None
     data_key = f"{counts.key}_data"
     if stage and stage.get("complete"):
         problem = None
+        totals = counts.totals()
         if data_key not in workspace.group:
             problem = "the per-chunk figures are missing"
         elif not counts.complete:
             problem = "the stage is marked complete but chunks are not"
-        elif counts.totals()["positive"] != stage.get("positive") or counts.totals()[
-            "negative"
-        ] != stage.get("negative"):
+        elif (totals["positive"], totals["negative"]) != (
+            stage.get("positive"),
+            stage.get("negative"),
+        ):
             problem = "the per-chunk figures disagree with the stage record"
         if problem:
             result.damage.append(Damage(counts.key, None, problem, EVALUATE))
@@ -152,12 +183,12 @@ def _evaluation_record(workspace: Workspace, result: Verification):
     return counts
 
 
-def _check_stage_members(workspace: Workspace, result: Verification) -> None:
-    for stage, members in STAGE_MEMBERS.items():
-        if workspace.stage_complete(stage):
-            for name in members:
+def _check_stage_members(workspace: Workspace, specs, result: Verification) -> None:
+    for spec in specs:
+        if workspace.stage_complete(spec.name):
+            for name in spec.arrays:
                 if name not in workspace.group:
-                    result.damage.append(Damage(name, None, "missing", stage))
+                    result.damage.append(Damage(name, None, "missing", spec.name))
 
 
 def _present_chunks(array: zarr.Array) -> set[tuple[int, ...]]:
@@ -170,81 +201,80 @@ def _present_chunks(array: zarr.Array) -> set[tuple[int, ...]]:
     return found
 
 
-def _grid_arrays(workspace: Workspace):
-    """(name, array, stage) of the grid arrays whose stage is complete (state: any)."""
-    for name, stage in GRID_ARRAYS.items():
-        if name in workspace.group and (stage == EVALUATE or workspace.stage_complete(stage)):
-            yield name, workspace.group[name], stage
+def _grid_arrays(workspace: Workspace, specs):
+    """(name, array, spec) of the grid arrays of complete stages (the evaluation's ``state``
+    whenever it exists: its per-chunk record says which chunks are finished)."""
+    for spec in specs:
+        if spec.name == EVALUATE or workspace.stage_complete(spec.name):
+            for name in spec.grid_arrays:
+                if name in workspace.group:
+                    yield name, workspace.group[name], spec
 
 
-def _check_presence(workspace, occupied, done, result: Verification) -> None:
-    for name, array, stage in _grid_arrays(workspace):
+def _check_presence(workspace, specs, occupied, done, result: Verification) -> None:
+    for name, array, spec in _grid_arrays(workspace, specs):
         present = _present_chunks(array)
         for index in map(tuple, np.argwhere(done & occupied).tolist()):
             if index not in present:
-                result.damage.append(Damage(name, index, "chunk file missing", stage))
+                result.damage.append(Damage(name, index, "chunk file missing", spec.name))
         for index in sorted(present):
             if done[index] and not occupied[index]:
                 problem = "holds data where the record says the chunk is empty"
-                result.damage.append(Damage(name, index, problem, stage))
+                result.damage.append(Damage(name, index, problem, spec.name))
 
 
 class _ContentTask:
-    """Read one chunk of every grid array; the problems found in it (local threads)."""
+    """Read one chunk of every grid array; the problems found in it (local threads).
 
-    def __init__(self, workspace: Workspace, counts: Checkpoint):
-        self.arrays = list(_grid_arrays(workspace))
+    Each stage's own chunk checks run after those of the stages it depends on; a stage
+    whose chunk is damaged is not compared further, nor are the stages depending on it
+    (their damage follows from it, and their reset from its)."""
+
+    def __init__(self, workspace: Workspace, specs, counts: Checkpoint, found):
+        self.arrays = list(_grid_arrays(workspace, specs))
+        self.specs = specs
         self.counts = counts
+        self.found = found  # (array, chunk) already damaged (missing): reported once
 
     def __call__(self, index) -> list[Damage]:
-        blocks, problems = {}, []
-        for name, array, stage in self.arrays:
+        blocks, problems, damaged = {}, [], set()
+        for name, array, spec in self.arrays:
+            if (name, index) in self.found:
+                damaged.add(spec.name)
+                continue
             try:
-                blocks[name] = read_block(array, index)
+                blocks[name] = read_block(array, index, expected=True)
             except StoreDamagedError as exc:
-                problems.append(Damage(name, index, _short(exc), stage))
+                problems.append(Damage(name, index, _short(exc), spec.name))
+                damaged.add(spec.name)
         state = blocks.get("state")
         if state is None:
             return problems
-        positive = int(np.count_nonzero(state == 1))
-        negative = int(np.count_nonzero(state == -1))
-        recorded = (int(self.counts.figures(f)[index]) for f in ("positive", "negative"))
-        if (positive, negative) != tuple(recorded) or positive + negative != np.count_nonzero(
-            state
-        ):
-            problem = "cell counts differ from the record"
-            return [*problems, Damage("state", index, problem, EVALUATE)]  # the rest follows
-        for name in ("labels", "clearance"):
-            if name in blocks and not np.array_equal(blocks[name] != 0, state != 0):
-                problems.append(
-                    Damage(name, index, "nonzero cells differ from the state's", GRID_ARRAYS[name])
-                )
+        for spec in self.specs:
+            if damaged.intersection((spec.name, *spec.depends)):
+                damaged.add(spec.name)
+                continue
+            found = [
+                (name, "nonzero cells differ from the state's")
+                for name in spec.grid_arrays
+                if name != "state"
+                and name in blocks
+                and not np.array_equal(blocks[name] != 0, state != 0)
+            ]
+            if spec.check_chunk is not None and all(n in blocks for n in spec.grid_arrays):
+                found += list(spec.check_chunk(index, blocks, self.counts))
+            if found:
+                problems += [Damage(a, index, p, spec.name) for a, p in found]
+                damaged.add(spec.name)
         return problems
 
 
-def _check_content(workspace, counts, occupied, result: Verification, execution) -> None:
+def _check_content(workspace, specs, counts, occupied, found, result, execution) -> None:
     chunks = [tuple(i) for i in np.argwhere(counts.done & occupied).tolist()]
-    task = _ContentTask(workspace, counts)
+    task = _ContentTask(workspace, specs, counts, found)
     for _, problems in execution.map(task, chunks, "verify: chunks"):
         result.damage.extend(problems)
     result.chunks_read += len(chunks) * len(task.arrays)
-
-
-def _check_table(workspace: Workspace, result: Verification) -> None:
-    try:
-        table = ComponentTable.load(workspace.group)
-    except StoreDamagedError as exc:
-        result.damage.append(Damage("components", None, _short(exc), "label"))
-        return
-    stage = workspace.stages.get(EVALUATE, {})
-    expected = (stage.get("positive", 0) or 0) + (stage.get("negative", 0) or 0)
-    if len(table) != workspace.stages["label"].get("components"):
-        problem = "the table's length differs from the stage record"
-    elif int(table.cells.sum()) != expected:
-        problem = "the components' cells do not add up to the evaluated cells"
-    else:
-        return
-    result.damage.append(Damage("components", None, problem, "label"))
 
 
 def _members_of(group: zarr.Group):
@@ -262,38 +292,26 @@ def _members(group: zarr.Group, prefix: str = ""):
             yield path, member
 
 
-def _check_other_arrays(workspace: Workspace, result: Verification) -> None:
+def _check_other_arrays(workspace: Workspace, specs, result: Verification) -> None:
     """Every array but the grid arrays: records, tables, projections, roadmaps."""
+    grid_arrays = {name for spec in specs for name in spec.grid_arrays}
     for path, array in _members(workspace.group):
-        if path in GRID_ARRAYS:
+        if path in grid_arrays:
             continue
         try:
             read_whole(array)
             result.chunks_read += array.nchunks
         except StoreDamagedError as exc:
-            result.damage.append(Damage(path, None, _short(exc), _stage_of(path)))
+            result.damage.append(Damage(path, None, _short(exc), _stage_of(path, specs)))
 
 
-def _stage_of(path: str) -> str:
-    if path.startswith("components/"):
-        return "label"
-    if path.startswith(("checkpoint/evaluate", "progress/evaluate")):
-        return EVALUATE
-    return "derived"
-
-
-def _note_checksums(workspace: Workspace, result: Verification) -> None:
-    unchecked = [
-        path
-        for path, array in _members(workspace.group)
-        if not any(type(c).__name__ == "Crc32cCodec" for c in array.metadata.codecs)
-    ]
-    if unchecked:
-        shown = ", ".join(unchecked[:5]) + (" ..." if len(unchecked) > 5 else "")
-        result.notes.append(
-            f"{len(unchecked)} array(s) carry no checksum (written by an older sgpgrid or with "
-            f"SGPGRID_CHECKSUMS=off): {shown}; their chunks are checked by counts only"
-        )
+def _stage_of(path: str, specs) -> str:
+    """The stage that wrote member ``path``, or :data:`DERIVED`."""
+    top, _, rest = path.partition("/")
+    for spec in specs:
+        if top in spec.members or (top == CHECKPOINTS and spec.owns_checkpoint(rest)):
+            return spec.name
+    return DERIVED
 
 
 def _short(exc: Exception) -> str:
@@ -301,31 +319,45 @@ def _short(exc: Exception) -> str:
     return text.split("; `sgpgrid verify")[0].split(": ", 1)[-1][:160]
 
 
-def repair(workspace: Workspace, damage: list[Damage]) -> list[str]:
+def repair(workspace, damage: list[Damage]) -> list[str]:
     """Delete what is damaged and reset the stages to recompute; what was done, as lines.
 
     A damaged chunk of ``state`` (with an intact evaluation record) is deleted and its
     record cleared, so the evaluation redoes that chunk alone; any other damage of a stage
-    resets that stage whole. Every stage depending on a reset one is reset too, and derived
-    results (projections, roadmaps) are deleted.
+    resets that stage whole (its arrays, work records and checkpoints are deleted). Every
+    stage depending on a reset one, directly or not, is reset too, and derived results
+    (projections, roadmaps) are deleted.
+
+    Parameters
+    ----------
+    workspace : Workspace, str, Path or zarr.abc.store.Store
+        The workspace, or the location of its store.
+    damage : list of Damage
+        What :func:`verify` found.
+
+    Returns
+    -------
+    list of str
     """
     if not damage:
         return []
+    if not isinstance(workspace, Workspace):
+        workspace = open_workspace(workspace)
     done: list[str] = []
     with writer_lock(workspace.store):
-        reset = {d.stage for d in damage if d.stage != "derived"}
+        reset = {d.stage for d in damage if d.stage != DERIVED}
         chunks = {d.chunk for d in damage if d.stage == EVALUATE and d.chunk is not None}
         whole = any(d.stage == EVALUATE and d.chunk is None for d in damage)
         if chunks and not whole:
             _clear_state_chunks(workspace, sorted(chunks))
-            done.append(f"evaluate: {len(chunks)} chunk(s) cleared for re-evaluation")
+            done.append(f"{EVALUATE}: {len(chunks)} chunk(s) cleared for re-evaluation")
         for stage in _closure(reset):
             if stage == EVALUATE and not whole:
                 set_stage(workspace.group, EVALUATE, None)
                 continue
-            _reset_stage(workspace, stage)
+            reset_stage(workspace, stage, dependents=False)
             done.append(f"{stage}: reset, to be recomputed")
-        derived = {d.array for d in damage if d.stage == "derived"}
+        derived = {d.array for d in damage if d.stage == DERIVED}
         for path in sorted(derived | (_derived(workspace) if reset else set())):
             if path in workspace.group:
                 del workspace.group[path]
@@ -334,10 +366,12 @@ def repair(workspace: Workspace, damage: list[Damage]) -> list[str]:
 
 
 def _closure(stages: set[str]) -> list[str]:
+    """``stages`` and every stage depending on them, dependencies first."""
     out = set(stages)
     for stage in stages:
-        out.update(DEPENDENTS.get(stage, ()))
-    return [s for s in (EVALUATE, "label", "clearance") if s in out]
+        if stage in registry.names():
+            out.update(registry.dependents(stage))
+    return [s for s in registry.names() if s in out]
 
 
 def _clear_state_chunks(workspace: Workspace, chunks) -> None:
@@ -348,30 +382,54 @@ def _clear_state_chunks(workspace: Workspace, chunks) -> None:
         keyvalue.delete(workspace.store, chunk_key(state, index))
 
 
-def _reset_stage(workspace: Workspace, stage: str) -> None:
-    set_stage(workspace.group, stage, None)  # first: never complete without its data
-    for name in STAGE_MEMBERS[stage]:
-        if name in workspace.group:
-            del workspace.group[name]
-    if stage == EVALUATE:
-        remove_checkpoint(workspace.group, EVALUATE)
-    elif stage == "label":
-        label_passes.remove_work(workspace.group)
-    else:
-        keyvalue.delete_prefix(workspace.store, "_clearance_work")
-        for key in [k for k in _checkpoint_names(workspace) if k.startswith("clearance_pass")]:
-            remove_checkpoint(workspace.group, key)
+def reset_stage(workspace, name: str, *, dependents: bool = True) -> list[str]:
+    """Delete stage ``name``'s record, arrays, work records and checkpoints, and (with
+    ``dependents``) those of every stage depending on it, directly or not; the stages
+    reset, in order. The next run recomputes them.
+
+    Parameters
+    ----------
+    workspace : Workspace, str, Path or zarr.abc.store.Store
+    name : str
+        A registered stage.
+    dependents : bool
+        Reset the stages depending on it too (without them, their results would describe
+        data that is gone).
+
+    Returns
+    -------
+    list of str
+    """
+    if not isinstance(workspace, Workspace):
+        workspace = open_workspace(workspace)
+    names = [name, *registry.dependents(name)] if dependents else [name]
+    with writer_lock(workspace.store):
+        checkpoints = _checkpoint_names(workspace)
+        for stage in names:
+            spec = registry.get(stage)
+            set_stage(workspace.group, stage, None)  # first: never complete without its data
+            for member in spec.members:
+                if member in workspace.group:
+                    del workspace.group[member]
+            for prefix in spec.work:
+                keyvalue.delete_prefix(workspace.store, prefix)
+            for checkpoint in checkpoints:
+                if spec.owns_checkpoint(checkpoint):
+                    remove_checkpoint(workspace.group, checkpoint)
+    return names
 
 
 def _checkpoint_names(workspace: Workspace) -> list[str]:
-    names = []
-    for prefix in ("checkpoint", "progress"):
-        if prefix in workspace.group:
-            names += [n for n, _ in _members_of(workspace.group[prefix])]
-    return [n.removesuffix("_data") for n in names]
+    if CHECKPOINTS not in workspace.group:
+        return []
+    names = {n.removesuffix("_data") for n, _ in _members_of(workspace.group[CHECKPOINTS])}
+    return sorted(names)
 
 
 def _derived(workspace: Workspace) -> set[str]:
     """Members that are neither a stage's arrays nor work records: projections, roadmaps."""
-    known = set(GRID_ARRAYS) | {"components"} | set(WORK_MEMBERS) | set(AXES)  # AXES: coords
+    known = {CHECKPOINTS, *AXES}  # AXES: the coordinate arrays
+    for spec in registry.specs():
+        known.update(spec.members)
+        known.update(prefix.split("/")[0] for prefix in spec.work)
     return {name for name, _ in _members_of(workspace.group) if name not in known}

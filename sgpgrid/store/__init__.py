@@ -4,8 +4,14 @@ the occupancy record and the executor that runs chunk tasks.
 Knows no stage and no workspace definition: every stage and the workspace build on it.
 """
 
-from sgpgrid.store.chunking import default_chunks
-from sgpgrid.store.executor import Execution, map_chunks
-from sgpgrid.store.lock import writer_lock
+from sgpgrid._lazy import attach
 
-__all__ = ["Execution", "default_chunks", "map_chunks", "writer_lock"]
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "Execution": "sgpgrid.store.executor",
+        "default_chunks": "sgpgrid.store.chunking",
+        "map_chunks": "sgpgrid.store.executor",
+        "writer_lock": "sgpgrid.store.lock",
+    },
+)

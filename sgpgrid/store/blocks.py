@@ -1,11 +1,14 @@
 """Reading a chunk with its integrity checked: present when its record says it holds data,
 and decoded with its checksum verified. Damage is a :class:`StoreDamagedError` naming the
-array and the chunk, never a codec's traceback, and never zeros in place of lost data.
+array, the chunk and the repair command, never a codec's traceback, and never zeros in
+place of lost data.
 
-A chunk that holds only the fill value is never written (Zarr's default), so "no chunk
-file" alone cannot tell an empty chunk from a lost one: the evaluation's per-chunk record
-(cells of each aspect) can. ``state``, ``labels`` and ``clearance`` hold data exactly in the
-chunks that have a cell of either aspect (docs/design.md, "Store integrity").
+A grid array's chunk that holds only the fill value is never written
+(:mod:`sgpgrid.store.codecs`), so "no chunk file" alone cannot tell an empty chunk from a
+lost one: the evaluation's per-chunk record (:mod:`sgpgrid.store.occupancy`) can.
+``state``, ``labels`` and ``clearance`` hold data exactly in the chunks that have a cell of
+either aspect (docs/design.md, "Store integrity"). Record arrays are written whole, so every
+chunk of one must be there (:func:`read_whole`).
 """
 
 from __future__ import annotations
@@ -14,7 +17,9 @@ import numpy as np
 import zarr
 
 from sgpgrid.errors import StoreDamagedError
-from sgpgrid.store import chunkio
+from sgpgrid.store import chunkio, keyvalue
+from sgpgrid.store.chunking import all_chunks, chunk_grid, chunk_slices
+from sgpgrid.store.location import store_location
 
 
 def chunk_key(array: zarr.Array, index) -> str:
@@ -25,10 +30,14 @@ def chunk_key(array: zarr.Array, index) -> str:
 
 def damage_hint(array: zarr.Array) -> str:
     """The commands that list and repair damage in ``array``'s store."""
-    store = getattr(array.store, "root", None) or str(array.store)  # a local store's directory
+    return repair_hint(store_location(array.store))
+
+
+def repair_hint(location: str) -> str:
+    """The commands that list and repair damage in the store at ``location``."""
     return (
-        f"`sgpgrid verify {store}` lists the damage and `sgpgrid verify --repair {store}` "
-        "marks it for recomputation by the next run"
+        f"`sgpgrid verify {location}` lists the damage and `sgpgrid verify --repair {location}` "
+        "marks it for recomputation by the next `sgpgrid run <config>`"
     )
 
 
@@ -80,6 +89,20 @@ def read_block(
     return np.full(shape, array.fill_value, array.dtype)
 
 
+def chunk_present(array: zarr.Array, index) -> bool:
+    """Whether the store holds a file (a value) for chunk ``index`` of ``array``."""
+    return keyvalue.exists(array.store, chunk_key(array, index))
+
+
+def unexpected_chunk(array: zarr.Array, index) -> StoreDamagedError:
+    """The error for a chunk present where its record says the chunk holds no data."""
+    index = tuple(int(i) for i in index)
+    return StoreDamagedError(
+        f"array {array.path!r}, chunk {index}: the store holds the chunk although its record "
+        f"says it holds no data; {damage_hint(array)}"
+    )
+
+
 def write_block(array: zarr.Array, index, block: np.ndarray) -> None:
     """Write chunk ``index`` of ``array``, whole: ``block`` is its valid region, or the chunk
     shape padded with the fill value beyond the array's edge."""
@@ -88,13 +111,16 @@ def write_block(array: zarr.Array, index, block: np.ndarray) -> None:
 
 
 def read_whole(array: zarr.Array) -> np.ndarray:
-    """All of a small (record) array, decoded and checked (see :func:`read_block`)."""
-    try:
-        return np.asarray(array[...])
-    except Exception as exc:
-        raise StoreDamagedError(
-            f"array {array.path!r} cannot be decoded ({_reason(exc)}); {damage_hint(array)}"
-        ) from None
+    """All of a record array, every chunk decoded and checked (see :func:`read_block`).
+
+    Record arrays are written whole, every chunk included (:mod:`sgpgrid.store.codecs`), so
+    a missing chunk is damage here, never fill values.
+    """
+    out = np.empty(array.shape, array.dtype)
+    for index in all_chunks(chunk_grid(array.shape, array.chunks)):
+        region = chunk_slices(index, array.chunks, array.shape)
+        out[region] = read_block(array, index, expected=True)
+    return out
 
 
 def _reason(exc: Exception) -> str:

@@ -5,9 +5,8 @@ and, for stages that report per-chunk figures, an int64 array of named fields be
 (``checkpoint/<stage>_data``, the field names in its attributes). Only the coordinating
 thread writes them, after a chunk's data is safely in the store, so a run killed at any moment
 loses at most the chunks in flight (they are redone on resume). The data array is written
-before the flags, so a flag never precedes its figures.
-
-Stores written by sgpgrid 0.1 kept the same arrays under ``progress/``; they are read there.
+before the flags, so a flag never precedes its figures. Both are record arrays
+(:mod:`sgpgrid.store.codecs`), written whole when created, so a lost record is damage.
 """
 
 from __future__ import annotations
@@ -19,16 +18,14 @@ import zarr
 
 from sgpgrid.errors import StoreError
 from sgpgrid.store.blocks import read_whole
-from sgpgrid.store.codecs import RECORD_CONFIG, record_codec
+from sgpgrid.store.codecs import create_record_array
 
 PREFIX = "checkpoint"
-LEGACY_PREFIX = "progress"  # sgpgrid 0.1
 
 
 def checkpoint_key(group: zarr.Group, stage: str) -> str:
-    """Key of ``stage``'s flags in ``group``: the current one, or a 0.1 store's if present."""
-    legacy = f"{LEGACY_PREFIX}/{stage}"
-    return legacy if legacy in group else f"{PREFIX}/{stage}"
+    """Key of ``stage``'s flags in ``group`` (its figures are at the key plus ``_data``)."""
+    return f"{PREFIX}/{stage}"
 
 
 class Checkpoint:
@@ -134,20 +131,12 @@ def _open_or_create(group: zarr.Group, key: str, shape: tuple[int, ...], dtype: 
         if tuple(array.shape) != shape:
             raise StoreError(f"checkpoint {key!r} has shape {array.shape}, expected {shape}")
         return array
-    return group.create_array(
-        key,
-        shape=shape,
-        chunks=shape,
-        dtype=dtype,
-        fill_value=0,
-        compressors=record_codec(),
-        config=RECORD_CONFIG,
-    )
+    # written whole at once: a record array's missing chunk is damage, never "nothing done"
+    return create_record_array(group, key, np.zeros(shape, dtype))
 
 
 def remove_checkpoint(group: zarr.Group, stage: str) -> None:
-    """Delete ``stage``'s checkpoint (flags and figures), wherever it is kept."""
-    for prefix in (PREFIX, LEGACY_PREFIX):
-        for key in (f"{prefix}/{stage}", f"{prefix}/{stage}_data"):
-            if key in group:
-                del group[key]
+    """Delete ``stage``'s checkpoint (flags and figures)."""
+    for key in (f"{PREFIX}/{stage}", f"{PREFIX}/{stage}_data"):
+        if key in group:
+            del group[key]

@@ -3,9 +3,10 @@
 Every grid-shaped array of a workspace has the codec pipeline ``bytes`` (little endian),
 ``blosc`` and (unless checksums are off) ``crc32c``; the unit of work is always a whole
 chunk. Zarr's general path for one chunk (its event loop, a fill-value buffer, a copy in, a
-scan for emptiness, a copy out) took two to five times as long as the codec itself on a
-13 MB chunk, so for this pipeline the chunk's bytes are made here with the same codec
-settings and moved through the store's key-value API (any store Zarr opens). The bytes are
+scan for emptiness, a copy out) costs several times the codec itself on a workspace chunk,
+so for this pipeline the chunk's bytes are made here with the same codec settings and moved
+through the store's key-value API (any store Zarr opens). The checked reads of a workspace
+(:mod:`sgpgrid.workspace.checked`) take this path too. The bytes are
 exactly the ones Zarr writes and reads (tests compare them); an array with any other
 pipeline goes through Zarr's block API unchanged.
 """

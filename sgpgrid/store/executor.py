@@ -12,11 +12,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass
+from numbers import Integral
 from typing import Any
 
 from tqdm.auto import tqdm
 
 from sgpgrid._jit import num_threads
+from sgpgrid.errors import InputError
 
 ChunkIndex = tuple[int, ...]
 DASK_RETRIES = 3
@@ -42,6 +44,16 @@ class Execution:
     workers: int | None = None
     progress: bool = True
     client: Any = None
+
+    def __post_init__(self):
+        # every stage and long-running function builds one from its arguments: checked here
+        workers = self.workers
+        if workers is not None and (
+            isinstance(workers, bool) or not isinstance(workers, Integral) or workers < 1
+        ):
+            raise InputError(f"workers must be None or an integer >= 1, got {workers!r}")
+        if not isinstance(self.progress, bool):
+            raise InputError(f"progress must be True or False, got {self.progress!r}")
 
     def map(self, task, chunks, description: str):
         """:func:`map_chunks` with these options; ``chunks`` is a list."""

@@ -32,6 +32,17 @@ def as_store(target) -> tuple[Store, Path | None]:
     return LocalStore(path), path
 
 
+def store_location(store: Store) -> str:
+    """The store's directory or URL, for messages (``memory://...``, ``s3://...``)."""
+    if isinstance(store, LocalStore):
+        return str(store.root)
+    fs, root = getattr(store, "fs", None), getattr(store, "path", None)
+    if fs is not None and root is not None:  # an fsspec store: its URL
+        protocol = fs.protocol[0] if isinstance(fs.protocol, tuple) else fs.protocol
+        return f"{protocol}://{root.lstrip('/')}"
+    return str(store)
+
+
 def store_exists(store: Store, path: Path | None, *, group_only: bool = False) -> bool:
     """Whether anything (or, with ``group_only``, a group's ``zarr.json``) is at the store."""
     if path is not None:

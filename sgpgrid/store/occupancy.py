@@ -1,16 +1,20 @@
 """The evaluation's per-chunk record: which chunks of the grid hold a cell of either aspect.
 
-An all-fill chunk is never written, so a missing chunk file alone cannot tell "empty" from
-"lost". This record can: ``state``, ``labels`` and ``clearance`` hold data exactly in the
-chunks with a cell of either aspect. It is store metadata, read by every stage and by
-verification, and written by the evaluation stage alone.
+An all-fill chunk of a grid array is never written, so a missing chunk file alone cannot
+tell "empty" from "lost". This record can: ``state``, ``labels`` and ``clearance`` hold data
+exactly in the chunks with a cell of either aspect. It is store metadata, read by every
+stage, by verification and by the workspace's checked reads, and written by the evaluation
+stage alone (its checkpoint's figures, ``checkpoint/evaluate_data``).
 """
 
 from __future__ import annotations
 
 import numpy as np
+import zarr
 
-from sgpgrid.store.checkpoint import Checkpoint
+from sgpgrid.errors import StoreDamagedError
+from sgpgrid.store.blocks import damage_hint, read_whole
+from sgpgrid.store.checkpoint import Checkpoint, checkpoint_key
 
 STAGE = "evaluate"
 # The figures recorded per chunk: cells of each aspect, nodes whose legs were inside the
@@ -18,13 +22,34 @@ STAGE = "evaluate"
 COUNT_FIELDS = ("positive", "negative", "evaluated", "skipped")
 
 
-def occupied_chunks(group, chunk_grid) -> np.ndarray | None:
+def occupied_chunks(group: zarr.Group, chunk_grid) -> np.ndarray | None:
     """Per chunk, whether the evaluation recorded a cell of either aspect in it: exactly
     the chunks of ``state``, ``labels`` and ``clearance`` that hold data (None if the group
-    has no evaluation record, as for :func:`~sgpgrid.stages.label.stage.label_array`)."""
-    if f"checkpoint/{STAGE}_data" not in group and f"progress/{STAGE}_data" not in group:
+    has no evaluation record, as for :func:`~sgpgrid.stages.label.stage.label_array`).
+
+    Reads the record and nothing else (it writes nothing, unlike opening a
+    :class:`~sgpgrid.store.checkpoint.Checkpoint`).
+
+    Raises
+    ------
+    StoreDamagedError
+        If the record does not decode, or its fields or shape are not the evaluation's.
+    """
+    key = f"{checkpoint_key(group, STAGE)}_data"
+    if key not in group:
         return None
-    return occupied(Checkpoint(group, STAGE, chunk_grid, fields=COUNT_FIELDS))
+    array = group[key]
+    expected = (*(int(k) for k in chunk_grid), len(COUNT_FIELDS))
+    if not isinstance(array, zarr.Array):
+        raise StoreDamagedError(f"{key!r} is a group, not the evaluation's record")
+    fields = array.attrs.get("fields")
+    if tuple(array.shape) != expected or fields is None or tuple(fields) != COUNT_FIELDS:
+        raise StoreDamagedError(
+            f"array {key!r}: shape {tuple(array.shape)} and fields {fields} are not the "
+            f"evaluation's record ({expected}, {list(COUNT_FIELDS)}); {damage_hint(array)}"
+        )
+    counts = read_whole(array)
+    return (counts[..., 0] + counts[..., 1]) > 0
 
 
 def occupied(counts: Checkpoint) -> np.ndarray:
@@ -33,6 +58,12 @@ def occupied(counts: Checkpoint) -> np.ndarray:
 
 
 def chunk_counts(workspace) -> Checkpoint:
-    """The evaluation's per-chunk figures (:data:`COUNT_FIELDS`) of a workspace."""
-    workspace.require_complete(STAGE, "run `sgpgrid evaluate` first")
+    """The evaluation's per-chunk figures (:data:`COUNT_FIELDS`) of a workspace.
+
+    Raises
+    ------
+    StageMissingError
+        If the evaluation is not complete.
+    """
+    workspace.require_complete(STAGE)
     return workspace.checkpoint(STAGE, COUNT_FIELDS)

@@ -1,11 +1,11 @@
 """Chunk-sized buffers kept per thread and reused from one chunk task to the next.
 
-A fresh chunk-sized array costs a page fault per 4 KiB page on first touch: on Table 2's grid
-at n = 51 the int32 label buffer of a 19 M cell chunk spent about 25 ms in faults, more than
-its labelling. A task takes a buffer for the length of a ``with`` block; buffers handed out
-zero-filled must be returned zero-filled, which the task does cheaply by clearing only what
-it wrote (its nonempty rows). If the block raises, the buffer is cleared whole. Buffers never
-leave the task that took them (nothing returned to a caller aliases one).
+A fresh chunk-sized array costs a page fault per 4 KiB page on first touch: for the int32
+label buffer of a large chunk the faults took longer than labelling the chunk. A task takes
+a buffer for the length of a ``with`` block; buffers handed out zero-filled must be returned
+zero-filled, which the task does cheaply by clearing only what it wrote (its nonempty rows).
+If the block raises, the buffer is cleared whole. Buffers never leave the task that took
+them (nothing returned to a caller aliases one).
 """
 
 from __future__ import annotations

@@ -1,7 +1,15 @@
 """The workspace: a grid over pose space and its store, read through checked accessors."""
 
-from sgpgrid.workspace.components import ComponentTable
-from sgpgrid.workspace.grid import AXES, Grid
-from sgpgrid.workspace.workspace import Workspace, open_workspace
+from sgpgrid._lazy import attach
 
-__all__ = ["AXES", "ComponentTable", "Grid", "Workspace", "open_workspace"]
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "AXES": "sgpgrid.workspace.grid",
+        "CheckedArray": "sgpgrid.workspace.checked",
+        "ComponentTable": "sgpgrid.workspace.components",
+        "Grid": "sgpgrid.workspace.grid",
+        "Workspace": "sgpgrid.workspace.workspace",
+        "open_workspace": "sgpgrid.workspace.workspace",
+    },
+)

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 import zarr
 
-from sgpgrid.errors import StoreError
+from sgpgrid.errors import InputError, StoreDamagedError
 from sgpgrid.store.blocks import read_whole
-from sgpgrid.store.codecs import RECORD_CONFIG, label_codec
+from sgpgrid.store.codecs import create_record_array
+from sgpgrid.store.location import store_location
 
 TABLE = "components"
 _FIELDS = ("id", "aspect", "cells", "bbox_lo", "bbox_hi", "representative")
@@ -69,34 +70,35 @@ class ComponentTable:
 
     @classmethod
     def load(cls, group: zarr.Group) -> ComponentTable:
-        """Read the table written by :func:`label_store` from ``group``."""
-        if TABLE not in group:
-            raise StoreError(f"the store has no component table {TABLE!r}; run labelling")
-        table = group[TABLE]
-        try:
-            arrays = {name: read_whole(table[name]) for name in _FIELDS}
-        except KeyError as error:
-            raise StoreError(f"the component table is incomplete: {error}") from error
-        return cls(**arrays)
+        """Read the table written by the labeller (:func:`sgpgrid.label`) from ``group``."""
+        table = group.get(TABLE)
+        missing = [] if isinstance(table, zarr.Group) else [TABLE]
+        if table is not None and not missing:
+            missing = [f"{TABLE}/{n}" for n in _FIELDS if not isinstance(table.get(n), zarr.Array)]
+        if missing:
+            store = store_location(group.store)
+            raise StoreDamagedError(
+                f"the component table is incomplete ({', '.join(missing)} missing); "
+                f"`sgpgrid verify --repair {store}` marks the labelling for recomputation"
+            )
+        return cls(**{name: read_whole(table[name]) for name in _FIELDS})
 
     def save(self, group: zarr.Group) -> None:
         """Write the table into ``group`` (replacing one that is there)."""
         for name in _FIELDS:
             values = getattr(self, name)
             rows = max(1, min(len(self), _TABLE_CHUNK_ROWS))
-            group.create_array(
+            create_record_array(
+                group,
                 f"{TABLE}/{name}",
-                shape=values.shape,
+                values,
                 chunks=(rows,) + values.shape[1:],
-                dtype=values.dtype,
-                fill_value=0,
-                compressors=label_codec(),
-                config=RECORD_CONFIG,
+                compressed=True,
                 overwrite=True,
-            )[...] = values
+            )
 
 
 def _check_aspect(aspect: int) -> int:
     if aspect not in (1, -1):
-        raise ValueError(f"aspect must be +1 or -1, got {aspect!r}")
+        raise InputError(f"aspect must be +1 or -1, got {aspect!r}")
     return int(aspect)

@@ -49,6 +49,19 @@ class Grid:
     -----
     Node ``k`` of an axis is at ``lo + k (hi - lo) / (n - 1)``; a cell is the box of that width
     centred on its node, so cells at the bounds stick out by half a width, as in the paper.
+
+    Examples
+    --------
+    The paper's position grid of Table 1 at n = 11 (Eq. 18's bounds):
+
+    >>> from sgpgrid import Grid
+    >>> grid = Grid([-3, -3, 0], [3, 3, 2], 11)
+    >>> grid.shape, grid.nodes(2)[:3].tolist(), round(grid.cell_volume, 6)
+    ((11, 11, 11), [0.0, 0.2, 0.4], 0.072)
+    >>> grid.nearest_node([0.3, 0.9, 0.4])
+    (6, 6, 2)
+    >>> grid.pose((6, 6, 2)).round(6).tolist()  # a 3-axis grid's poses carry its orientation
+    [0.6, 0.6, 0.4, 0.0, 0.0, 0.0]
     """
 
     lower: tuple[float, ...]

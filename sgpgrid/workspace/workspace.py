@@ -1,16 +1,21 @@
 """The workspace store: one Zarr v3 group per workspace (state, labels, components ...).
 
-Attributes record the sgpgrid version, the workspace definition (mechanism, grid, chunks)
-and its hash; a store is never written by a definition other than the one that created it.
+Attributes record the store format (:data:`STORE_FORMAT`), the sgpgrid version, the
+workspace definition (mechanism, grid, chunks) and its hash; a store is never written by a
+definition other than the one that created it, and a store of another format is refused.
 Every array is reached through the Zarr store abstraction (``Workspace.store``), so chunk tasks
 work the same on a local directory, in memory, or on any store Zarr opens.
+
+Reads go through the checked accessors (``state``, ``labels``, ``clearance``, ``array(name)``,
+``to_xarray()``): each returns or reads through a :class:`~sgpgrid.workspace.checked.CheckedArray`,
+so a lost or damaged chunk is a :class:`~sgpgrid.errors.StoreDamagedError`, never zeros.
+``Workspace.group`` (the raw Zarr group) is for the stages, which write the store.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -18,19 +23,30 @@ import zarr
 from zarr.abc.store import Store
 
 from sgpgrid._version import __version__
-from sgpgrid.errors import ConfigMismatchError, StoreDamagedError, StoreError
+from sgpgrid.errors import ConfigMismatchError, StageMissingError, StoreDamagedError, StoreError
 from sgpgrid.model import Mechanism
-from sgpgrid.store.blocks import read_block
+from sgpgrid.store.blocks import damage_hint, repair_hint
 from sgpgrid.store.checkpoint import Checkpoint
-from sgpgrid.store.chunking import all_chunks, chunk_grid, chunk_slices, default_chunks
-from sgpgrid.store.codecs import RECORD_CONFIG, record_codec, state_codec
-from sgpgrid.store.location import as_store, store_exists
+from sgpgrid.store.chunking import all_chunks, chunk_grid, chunk_slices
+from sgpgrid.store.codecs import create_grid_array, create_record_array
+from sgpgrid.store.location import as_store, store_exists, store_location
 from sgpgrid.store.lock import writer_lock
+from sgpgrid.store.occupancy import occupied_chunks
 from sgpgrid.store.stage import set_stage, stage_complete, stages_of
+from sgpgrid.workspace.checked import CheckedArray
 from sgpgrid.workspace.components import ComponentTable
 from sgpgrid.workspace.grid import AXES, Grid
+from sgpgrid.workspace.metadata import (
+    GRID_ARRAYS,
+    check_chunks,
+    check_format,
+    grid_metadata_problem,
+    mismatch_message,
+)
 
-STORE_FORMAT = 1
+# 2 (sgpgrid 1.0): every array checksummed, checkpoints under checkpoint/, coordinates and
+# the projection recorded; 1 was every store of sgpgrid 0.1 to 0.4. Others are refused.
+STORE_FORMAT = 2
 
 
 def definition_hash(definition: dict) -> str:
@@ -49,12 +65,31 @@ class Workspace:
     path : Path or None
         The directory of a local store.
     group : zarr.Group
+        The raw root group, for the stages that write the store (internal: read through
+        :attr:`state`, :attr:`labels`, :attr:`clearance`, :meth:`array` and
+        :meth:`to_xarray`, which check what they read).
     grid : Grid
     mechanism : Mechanism
     chunks : tuple of int
         Chunk shape of every grid-shaped array in the store.
     hash : str
         :func:`definition_hash` of the definition.
+
+    Examples
+    --------
+    The paper's fixed-orientation workspace at n = 11 (Table 1: 38 cells, 33 of them in the
+    largest component), built, then reopened as a later process would:
+
+    >>> import tempfile
+    >>> from sgpgrid import Grid, Mechanism, build_workspace, open_workspace
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = build_workspace(Mechanism.paper(), Grid([-3, -3, 0], [3, 3, 2], 11),
+    ...                         f"{tmp}/w.zarr", progress=False)
+    ...     ws = open_workspace(f"{tmp}/w.zarr")
+    ...     print(ws.stages["evaluate"]["positive"], ws.components.cells.tolist())
+    ...     print(ws.state.dtype, ws.labels.dtype, int(ws.labels[...].max()))
+    38 [33, 2, 1, 1, 1]
+    int8 int32 5
     """
 
     def __init__(self, store: Store, group: zarr.Group, path: Path | None = None):
@@ -64,13 +99,9 @@ class Workspace:
         meta = dict(group.attrs).get("sgpgrid")
         if not isinstance(meta, dict) or "workspace" not in meta:
             raise StoreError(f"{self.location} is a Zarr group but not an sgpgrid workspace")
-        if meta.get("format") != STORE_FORMAT:
-            raise StoreError(
-                f"{self.location} has store format {meta.get('format')} (written by sgpgrid "
-                f"{meta.get('version', '?')}); this sgpgrid {__version__} reads format "
-                f"{STORE_FORMAT}: re-run the config into a new store"
-            )
+        check_format(self.location, meta, STORE_FORMAT)
         self.meta = meta
+        self._occupancy = None  # (evaluation record, occupied chunks), read on first use
         try:
             definition = meta["workspace"]
             self.grid = Grid.from_dict(definition["grid"])
@@ -86,23 +117,17 @@ class Workspace:
     @property
     def location(self) -> str:
         """The store's path or URL, for messages."""
-        if self.path is not None:
-            return str(self.path)
-        fs, root = getattr(self.store, "fs", None), getattr(self.store, "path", None)
-        if fs is not None and root is not None:  # an fsspec store: its URL
-            protocol = fs.protocol[0] if isinstance(fs.protocol, tuple) else fs.protocol
-            return f"{protocol}://{root.lstrip('/')}"
-        return str(self.store)
+        return str(self.path) if self.path is not None else store_location(self.store)
 
     # -- creation ---------------------------------------------------------------------------
     @classmethod
-    def create(cls, target, mechanism: Mechanism, grid: Grid, chunks=None, *, config=None):
+    def create(cls, store, mechanism: Mechanism, grid: Grid, chunks=None, *, config=None):
         """Create a workspace store, or reopen it if it was made by the same definition.
 
         Parameters
         ----------
-        target : str, Path or zarr.abc.store.Store
-            A directory, or any Zarr store.
+        store : str, Path or zarr.abc.store.Store
+            Where the store lives: a directory, a URL Zarr opens, or a Zarr store.
         mechanism, grid
             The workspace definition.
         chunks : tuple of int, optional
@@ -113,22 +138,23 @@ class Workspace:
         Raises
         ------
         ConfigMismatchError
-            If ``target`` holds a workspace of another mechanism, grid or chunking.
+            If ``store`` holds a workspace of another mechanism, grid or chunking.
         StoreError
-            If ``target`` exists but is not an sgpgrid workspace, or cannot be created.
+            If ``store`` exists but is not an sgpgrid workspace (or one of another store
+            format), or cannot be created.
         """
-        chunks = _checked_chunks(chunks, grid)
+        chunks = check_chunks(chunks, grid)
         definition = {"mechanism": mechanism.to_dict(), "grid": grid.to_dict(), "chunks": chunks}
         digest = definition_hash(definition)
-        store, path = as_store(target)
+        location = store
+        store, path = as_store(location)
         with writer_lock(store):  # no gap between "is there a store?" and creating it
             if store_exists(store, path):
-                existing = open_workspace(target)
+                existing = open_workspace(location)
                 if existing.hash != digest:
                     raise ConfigMismatchError(
-                        _mismatch_message(existing.location, existing.meta["workspace"], definition)
+                        mismatch_message(existing.location, existing.meta["workspace"], definition)
                     )
-                existing.write_coordinates()  # stores of sgpgrid 0.2 gain them when written
                 return existing
             if path is not None:
                 try:
@@ -145,7 +171,7 @@ class Workspace:
             # attributes go in with the group's own metadata: no store exists without them
             group = zarr.open_group(store, mode="w-", attributes={"sgpgrid": meta, "stages": {}})
             workspace = cls(store, group, path)
-            workspace.write_coordinates()
+            workspace._write_coordinates()
             return workspace
 
     # -- geometry ---------------------------------------------------------------------------
@@ -159,8 +185,9 @@ class Workspace:
     def all_chunks(self) -> list[tuple[int, ...]]:
         return all_chunks(self.chunk_grid)
 
-    def grid_array(self, name: str, dtype, codec=None) -> zarr.Array:
-        """Open or create a grid-shaped array with the workspace's chunks."""
+    def grid_array(self, name: str, dtype) -> zarr.Array:
+        """Open or create the raw grid array ``name`` with the workspace's chunks, for a stage
+        to write (codecs by data type: :func:`~sgpgrid.store.codecs.create_grid_array`)."""
         if name in self.group:
             arr = self.group[name]
             if arr.dtype != np.dtype(dtype) or tuple(arr.chunks) != self.chunks:
@@ -169,17 +196,13 @@ class Workspace:
                     f"{arr.chunks}; expected {np.dtype(dtype)}, {self.chunks}"
                 )
             return arr
-        return self.group.create_array(
+        return create_grid_array(
+            self.group,
             name,
             shape=self.grid.shape,
             chunks=self.chunks,
             dtype=dtype,
-            fill_value=0,
-            compressors=codec or state_codec(),
             dimension_names=self.dimension_names,
-            # every stage writes only the chunks that hold data (the evaluation record says
-            # which): Zarr's scan of each chunk for "all fill value" would find nothing
-            config=RECORD_CONFIG,
         )
 
     @property
@@ -187,33 +210,22 @@ class Workspace:
         """The grid's axis names, in order: x, y, z (and alpha, beta, gamma)."""
         return AXES[: self.grid.ndim]
 
-    def write_coordinates(self) -> None:
+    def _write_coordinates(self) -> None:
         """Write the 1-D coordinate arrays of the grid's nodes (one per axis, named after it,
         angles in radians), so that ``xarray.open_zarr`` labels every grid-shaped array."""
         for axis, name in enumerate(self.dimension_names):
-            if name in self.group:
-                continue
-            values = np.asarray(self.grid.nodes(axis), np.float64)
-            array = self.group.create_array(
+            create_record_array(
+                self.group,
                 name,
-                shape=values.shape,
-                chunks=values.shape,
-                dtype="float64",
-                compressors=record_codec(),
-                config=RECORD_CONFIG,
+                np.asarray(self.grid.nodes(axis), np.float64),
                 dimension_names=(name,),
-                attributes={"units": "rad" if axis >= 3 else "length (as the mechanism)"},
+                attributes={"units": _UNITS[axis >= 3]},
             )
-            array[...] = values
 
     def writing(self, *, wait: float = 0.0, client=None):
         """The store's writer lock (:func:`~sgpgrid.store.lock.writer_lock`), as a
         context manager: hold it while writing."""
         return writer_lock(self.store, wait=wait, client=client)
-
-    def open_array(self, name: str, mode: str = "r") -> zarr.Array:
-        """A fresh handle on array ``name`` through the store (for a chunk task)."""
-        return zarr.open_array(self.store, path=name, mode=mode)
 
     # -- stages -----------------------------------------------------------------------------
     @property
@@ -230,28 +242,164 @@ class Workspace:
         """The finished-chunk record of ``stage`` (see :class:`Checkpoint`)."""
         return Checkpoint(self.group, stage, self.chunk_grid, fields=fields)
 
-    def require_complete(self, stage: str, hint: str) -> None:
+    def require_complete(self, stage: str, hint: str | None = None) -> None:
+        """Raise :class:`~sgpgrid.errors.StageMissingError` unless ``stage`` is complete.
+
+        The message says how to add the stage: ``hint`` if given, else a command that works
+        for ``evaluate``, ``label`` and ``clearance`` (:meth:`stage_hint`).
+        """
         if not self.stage_complete(stage):
-            raise StoreError(f"{self.location}: stage {stage!r} is not complete; {hint}")
+            raise StageMissingError(
+                f"{self.location}: stage {stage!r} is not complete; "
+                f"{hint or self.stage_hint(stage)}"
+            )
 
-    # -- arrays -----------------------------------------------------------------------------
+    def stage_hint(self, stage: str) -> str:
+        """How to add ``stage`` to this store: commands that work (``sgpgrid evaluate`` and
+        ``sgpgrid run`` take a config; ``sgpgrid label`` and ``sgpgrid clearance`` also take
+        a local store's directory)."""
+        config = "run `sgpgrid run <config>` (the config that wrote this store)"
+        if stage == "evaluate":
+            return f"{config}, or `sgpgrid.evaluate(mechanism, grid, store)`"
+        if stage in ("label", "clearance"):
+            command = f"`sgpgrid {stage} {self.path}`, " if self.path is not None else ""
+            return f"{config}, {command}or `sgpgrid.{stage}(ws)`"
+        return config
+
+    # -- checked reads ----------------------------------------------------------------------
     @property
-    def state(self) -> zarr.Array:
-        """The int8 cell states (docs/model.md section 4). StoreError before evaluation."""
-        if "state" not in self.group:
-            raise StoreError(f"{self.location}: no state yet; run `sgpgrid evaluate` first")
-        return self.group["state"]
+    def state(self) -> CheckedArray:
+        """The int8 cell states (docs/model.md section 4), read through the checked path.
+
+        Raises
+        ------
+        StageMissingError
+            Before the evaluation is complete.
+        """
+        return self._grid_checked("state")
 
     @property
-    def labels(self) -> zarr.Array:
-        """Component id of every cell (0 = none). Raises StoreError before labelling."""
-        self.require_complete("label", "run `sgpgrid label` first")
-        return self.group["labels"]
+    def labels(self) -> CheckedArray:
+        """Component id of every cell (0 = none; int32, or int64 beyond 2^31 - 1 components),
+        read through the checked path.
+
+        Raises
+        ------
+        StageMissingError
+            Before the labelling is complete.
+        """
+        return self._grid_checked("labels")
 
     @property
-    def components(self):
-        """The :class:`~sgpgrid.stages.label.stage.ComponentTable` (id 1 is the largest)."""
-        self.require_complete("label", "run `sgpgrid label` first")
+    def clearance(self) -> CheckedArray:
+        """Every cell's float32 distance, in cell widths, to the nearest cell outside its
+        component (0 for state-0 cells; docs/model.md section 8), read through the checked
+        path.
+
+        Raises
+        ------
+        StageMissingError
+            Before the clearance stage is complete.
+        """
+        return self._grid_checked("clearance")
+
+    def array(self, name: str) -> CheckedArray:
+        """Any member array of the store, read through the checked path.
+
+        ``state``, ``labels`` and ``clearance`` are the accessors of those names. A record
+        array (a checkpoint, the component table's columns ``components/<field>``, the
+        ``projection``, a roadmap's arrays, the coordinates ``x`` ... ``gamma``) is written
+        whole, so any missing chunk of it is damage; another array of the grid's shape and
+        chunks is checked against the occupancy record, as the grid arrays are.
+
+        Raises
+        ------
+        StoreError
+            If the store has no array ``name``.
+        StageMissingError
+            For ``state``, ``labels`` or ``clearance`` before their stage is complete.
+        """
+        if name in GRID_ARRAYS:
+            return self._grid_checked(name)
+        array = self.group.get(name)
+        if not isinstance(array, zarr.Array):
+            kind = "no array" if array is None else "a group, not an array,"
+            raise StoreError(f"{self.location} has {kind} {name!r}")
+        grid_shaped = tuple(array.shape) == self.grid.shape and tuple(array.chunks) == self.chunks
+        return CheckedArray(array, self._occupied() if grid_shaped else None)
+
+    def _grid_checked(self, name: str) -> CheckedArray:
+        stage, dtypes = GRID_ARRAYS[name]
+        self.require_complete(stage)
+        self.require_complete("evaluate")  # the occupancy record
+        array = self.group.get(name)
+        if not isinstance(array, zarr.Array):
+            raise StoreDamagedError(
+                f"{self.location}: array {name!r} is missing although stage {stage!r} is "
+                f"complete; {repair_hint(self.location)}"
+            )
+        problem = grid_metadata_problem(array, self.grid.shape, self.chunks, dtypes)
+        if problem:
+            raise StoreDamagedError(f"array {name!r}: {problem}; {damage_hint(array)}")
+        return CheckedArray(array, self._occupied())
+
+    def _occupied(self) -> np.ndarray:
+        """The evaluation's occupancy record (kept while the evaluation's record is the
+        same)."""
+        self.require_complete("evaluate")
+        record = self.stages.get("evaluate")
+        if self._occupancy is None or self._occupancy[0] != record:
+            occupied = occupied_chunks(self.group, self.chunk_grid)
+            if occupied is None:
+                raise StoreDamagedError(
+                    f"{self.location}: the evaluation's per-chunk record is missing although "
+                    f"the stage is complete; {repair_hint(self.location)}"
+                )
+            self._occupancy = (record, occupied)
+        return self._occupancy[1]
+
+    def to_xarray(self):
+        """The workspace as a labelled :class:`xarray.Dataset`, read through the checked path.
+
+        Variables ``state``, and ``labels`` and ``clearance`` once their stages are complete,
+        over the dimensions ``x, y, z`` (and ``alpha, beta, gamma``), with the grid's nodes as
+        coordinates (units in their attributes: angles in radians). Lazy: nothing is read
+        until values are asked for (``.values``, ``.load()``, a computation), and then only
+        the chunks the selection touches, each checked as :class:`CheckedArray` reads
+        (xarray's lazy indexing, no Dask needed; ``.chunk()`` makes it a Dask array).
+
+        Raises
+        ------
+        StageMissingError
+            Before the evaluation is complete.
+        ImportError
+            If xarray is not installed (``pip install xarray``).
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> from sgpgrid import Grid, Mechanism, evaluate
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     ws = evaluate(Mechanism.paper(), Grid([-3, -3, 0], [3, 3, 2], 11),
+        ...                   f"{tmp}/w.zarr", progress=False)
+        ...     ds = ws.to_xarray()
+        ...     print(dict(ds.sizes), int(ds.state.sel(x=0.0, y=0.0).sum()))
+        {'x': 11, 'y': 11, 'z': 11} 3
+        """
+        from sgpgrid.workspace.labelled import dataset
+
+        return dataset(self)
+
+    @property
+    def components(self) -> ComponentTable:
+        """The :class:`~sgpgrid.workspace.components.ComponentTable` (id 1 is the largest).
+
+        Raises
+        ------
+        StageMissingError
+            Before the labelling is complete.
+        """
+        self.require_complete("label")
         if "_components" not in self.__dict__:
             self._components = ComponentTable.load(self.group)
         return self._components
@@ -263,11 +411,11 @@ class Workspace:
         ------
         GridError
             If the pose is outside the grid.
+        StageMissingError
+            Before the labelling is complete.
         """
         index = self.grid.nearest_node(pose)
-        chunk = tuple(i // c for i, c in zip(index, self.chunks, strict=True))
-        block = read_block(self.labels, chunk)
-        return int(block[tuple(i % c for i, c in zip(index, self.chunks, strict=True))])
+        return int(self.labels[index])
 
     def largest_component(self, aspect: int) -> int:
         """Id of the largest component of ``aspect`` (+1 or -1), 0 if it has none."""
@@ -281,38 +429,44 @@ class Workspace:
         )
 
 
-def open_workspace(target) -> Workspace:
-    """Open an existing workspace store (a directory path or a Zarr store).
+def open_workspace(store) -> Workspace:
+    """Open an existing workspace store.
+
+    Parameters
+    ----------
+    store : str, Path or zarr.abc.store.Store
+        A directory, a URL Zarr opens (``memory://...``, ``s3://...``), or a Zarr store.
+
+    Returns
+    -------
+    Workspace
 
     Raises
     ------
     StoreError
-        If there is no store at ``target`` or it is not an sgpgrid workspace.
+        If there is no store at ``store``, it is not an sgpgrid workspace, or it is one of
+        another store format (:data:`STORE_FORMAT`; the message says how to rebuild it).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from sgpgrid import Grid, Mechanism, evaluate, open_workspace
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = evaluate(Mechanism.paper(), Grid([-3, -3, 0], [3, 3, 2], 11), f"{tmp}/w.zarr",
+    ...                  progress=False)
+    ...     ws = open_workspace(f"{tmp}/w.zarr")
+    ...     print(ws.grid.shape, ws.chunks, ws.stage_complete("evaluate"))
+    (11, 11, 11) (6, 6, 6) True
     """
-    store, path = as_store(target)
+    location = store
+    store, path = as_store(location)
     if not store_exists(store, path, group_only=True):
         raise StoreError(f"{path if path is not None else store}: no workspace store here")
     try:
         group = zarr.open_group(store, mode="r+")
     except Exception as exc:  # zarr raises several types for a broken store
-        raise StoreError(f"{target}: cannot open as a Zarr group: {exc}") from None
+        raise StoreError(f"{location}: cannot open as a Zarr group: {exc}") from None
     return Workspace(store, group, path)
 
 
-def _checked_chunks(chunks, grid: Grid) -> list[int]:
-    chunks = tuple(int(c) for c in (chunks or default_chunks(grid.shape)))
-    if len(chunks) != grid.ndim or any(c < 1 for c in chunks):
-        raise StoreError(f"chunks {chunks} do not fit a {grid.ndim}-axis grid")
-    chunks = tuple(min(c, n) for c, n in zip(chunks, grid.shape, strict=True))
-    if math.prod(chunks) >= 2**31:
-        # local labels and the in-chunk union-find forest are int32
-        raise StoreError(f"chunks {chunks} hold {math.prod(chunks)} cells; at most 2^31 - 1")
-    return list(chunks)
-
-
-def _mismatch_message(location: str, existing: dict, wanted: dict) -> str:
-    differ = [k for k in ("mechanism", "grid", "chunks") if existing.get(k) != wanted.get(k)]
-    return (
-        f"{location} holds a workspace of another configuration (its {', '.join(differ)} "
-        f"differ); use another output directory or delete the store"
-    )
+_UNITS = {False: "length (as the mechanism)", True: "rad"}

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 from reference import rotation
 
-from sgpgrid import Grid, Mechanism, evaluate_box, paper
+from sgpgrid import Grid, Mechanism, paper
 from sgpgrid.analysis.adaptive import AdaptiveVolume, adaptive_volume
+from sgpgrid.errors import InputError
+from sgpgrid.stages.evaluate import evaluate_box
 
 PAPER_BOUNDS = paper.POSITION_BOUNDS  # Eq. 18
 CUT_BOUNDS = ((-3.0, 3.0), (-3.0, 3.0), (0.0, 1.2))  # z = 1.2 cuts the workspace (z ~ 0.1-2)
@@ -277,13 +279,18 @@ def test_negative_aspect_is_the_mirror_image(mech):
         ({"bounds": ((0, 1), (0, 1), (0, np.inf))}, "bounds must be"),
         ({"orientation": (0, 0)}, "orientation must be"),
         ({"leg_bounds": "yes"}, "leg_bounds must be"),
+        ({"orientation": "abc"}, "orientation must be"),
+        ({"bounds": [(0, 1), (0, 1), (0,)]}, "bounds must be"),
+        ({"base_n": "eleven"}, "base_n must be"),
+        ({"region": ["cells"]}, "region must be one of"),
+        ({"aspect": np.array([1, -1])}, "aspect must be"),
     ],
 )
 def test_bad_arguments(mech, kwargs, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(InputError, match=message):
         adaptive_volume(mech, **kwargs)
 
 
 def test_mechanism_must_be_a_mechanism():
-    with pytest.raises(ValueError, match="mechanism must be"):
+    with pytest.raises(InputError, match="mechanism must be"):
         adaptive_volume("paper33")

@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 
 from sgpgrid import Grid
 from sgpgrid.analysis import figures as F
+from sgpgrid.errors import InputError
 
 GRID = Grid([-1, -1, -1], [1, 1, 1], 21)
 GRID6 = Grid([-1, -1, -1, -0.5, -0.5, -0.5], [1, 1, 1, 0.5, 0.5, 0.5], [21, 21, 21, 3, 3, 3])
@@ -63,9 +64,9 @@ def test_surface_voxels_counts():
     assert len(F.surface_voxels(np.ones((5, 6, 7), bool))) == 5 * 6 * 7 - 3 * 4 * 5
     ball = _balls()["ball"]
     assert 0 < len(F.surface_voxels(ball)) < ball.sum()
-    with pytest.raises(ValueError, match="boolean"):
+    with pytest.raises(InputError, match="boolean"):
         F.surface_voxels(np.ones((3, 3, 3), int))
-    with pytest.raises(ValueError, match="3-D"):
+    with pytest.raises(InputError, match="3-D"):
         F.surface_voxels(np.ones((3, 3), bool))
 
 
@@ -119,7 +120,7 @@ def test_aspect_convergence_figure(tmp_path):
     path = F.aspect_convergence_figure(rows, tmp_path / "t2" / "t2.png", title="Table 2")
     width, height = F.CONVERGENCE_FIGSIZE
     _check_png(path, (2 * width, height))
-    with pytest.raises(ValueError, match="'negative_largest'"):
+    with pytest.raises(InputError, match="'negative_largest'"):
         F.aspect_convergence_figure([{"n": 11, "positive": 1, "negative": 1}], path, title="")
 
 
@@ -135,19 +136,19 @@ def test_mask_errors(tmp_path, which):
         ([ball], GRID, "dict"),
     ]
     for masks, grid, message in bad:
-        with pytest.raises(ValueError, match=message):
+        with pytest.raises(InputError, match=message):
             draw(masks, grid, tmp_path / "x.png", title="t")
     assert not (tmp_path / "x.png").exists()
 
 
 def test_slices_and_rows_errors(tmp_path):
-    with pytest.raises(ValueError, match="must lie in"):
+    with pytest.raises(InputError, match="must lie in"):
         F.position_slices_figure(_balls(), GRID, tmp_path / "x.png", title="t", z_values=[2.0])
-    with pytest.raises(ValueError, match="z values"):
+    with pytest.raises(InputError, match="z values"):
         F.position_slices_figure(_balls(), GRID, tmp_path / "x.png", title="t", z_values=[])
-    with pytest.raises(ValueError, match="at least one row"):
+    with pytest.raises(InputError, match="at least one row"):
         F.volume_convergence_figure([], tmp_path / "x.png", title="t")
-    with pytest.raises(ValueError, match="'volume'"):
+    with pytest.raises(InputError, match="'volume'"):
         F.volume_convergence_figure([{"n": 11}], tmp_path / "x.png", title="t")
 
 

@@ -1,15 +1,14 @@
-"""One writer per store, with real processes started at the same instant.
+"""One writer per store: real CLI processes racing for one output, released at one instant.
 
 Before the writer lock, two ``sgpgrid evaluate`` of different grids on one output corrupted
 the store in 4 of 6 trials and exited 0; ``sgpgrid label`` racing a run's label pass left a
-"complete" labelling with every label 0.
+"complete" labelling with every label 0. The lock itself is tested in tests/store/test_lock.py.
 """
 
 import os
-import signal
+import select
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,19 +16,24 @@ import pytest
 import yaml
 from helpers import table2_config
 
-from sgpgrid.errors import StoreLockedError
 from sgpgrid.stages.evaluate import evaluate_box
 from sgpgrid.stages.verify import verify
-from sgpgrid.store import writer_lock
 from sgpgrid.workspace import open_workspace
 
-# Each child imports sgpgrid first, then sleeps until the common start time, so that both
-# reach the store at the same instant (import time would otherwise decide the race).
+SIGNAL_TIMEOUT = 300.0  # seconds for every child to import sgpgrid; only a hung child nears it
+
+# Each child imports sgpgrid, writes one byte to the "ready" pipe, then blocks reading the
+# "go" pipe. The parent closes its end of "go" once every child is ready: each read returns
+# at that instant, so import time cannot decide the race.
 _AT_ONCE = """
-import sys, time
+import os, sys
 from sgpgrid.app.cli import main
-time.sleep(max(0.0, float(sys.argv[1]) - time.time()))
-sys.exit(main(sys.argv[2:]))
+ready, go = int(sys.argv[1]), int(sys.argv[2])
+os.write(ready, b"r")
+os.close(ready)
+os.read(go, 1)
+os.close(go)
+sys.exit(main(sys.argv[3:]))
 """
 
 
@@ -41,21 +45,44 @@ def _config(directory: Path, name: str, n: int, output: Path) -> Path:
 
 
 def _at_once(*commands) -> list[subprocess.CompletedProcess]:
-    start = time.time() + 4.0  # after both children have imported sgpgrid
+    ready_read, ready_write = os.pipe()
+    go_read, go_write = os.pipe()
     children = [
         subprocess.Popen(
-            [sys.executable, "-c", _AT_ONCE, str(start), *c],
+            [sys.executable, "-c", _AT_ONCE, str(ready_write), str(go_read), *c],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
+            pass_fds=(ready_write, go_read),
         )
         for c in commands
     ]
+    os.close(ready_write)
+    os.close(go_read)
+    try:
+        _wait_until_ready(ready_read, children)
+    finally:
+        os.close(go_write)  # go: every child's read returns now
+        os.close(ready_read)
     results = []
     for child in children:
-        out, err = child.communicate(timeout=300)
+        out, err = child.communicate(timeout=SIGNAL_TIMEOUT)
         results.append(subprocess.CompletedProcess(child.args, child.returncode, out, err))
     return results
+
+
+def _wait_until_ready(ready_read: int, children: list[subprocess.Popen]) -> None:
+    """Block until every child has written its byte; fail if one dies or hangs instead."""
+    seen = 0
+    while seen < len(children):
+        readable, _, _ = select.select([ready_read], [], [], SIGNAL_TIMEOUT)
+        got = os.read(ready_read, len(children)) if readable else b""
+        if not got:  # a timeout, or every child closed the pipe without signalling
+            for child in children:
+                child.kill()
+            errors = [child.communicate()[1][-500:] for child in children]
+            pytest.fail(f"{seen} of {len(children)} children got ready: {errors}")
+        seen += len(got)
 
 
 @pytest.mark.slow
@@ -118,71 +145,3 @@ def test_label_racing_a_run_leaves_a_correct_labelling(tmp_path):
     np.testing.assert_array_equal(got.labels[...], want.labels[...])
     assert len(got.components) == len(want.components) > 0
     assert verify(got, progress=False).intact
-
-
-_HOLD = """
-import sys, time
-from sgpgrid.store import writer_lock
-with writer_lock(sys.argv[1]):
-    print("held", flush=True)
-    time.sleep(float(sys.argv[2]))
-"""
-
-
-def _holder(store: Path, seconds: float) -> subprocess.Popen:
-    child = subprocess.Popen(
-        [sys.executable, "-c", _HOLD, str(store), str(seconds)], stdout=subprocess.PIPE, text=True
-    )
-    assert child.stdout.readline().strip() == "held"
-    return child
-
-
-def test_a_second_writer_is_told_who_holds_the_store(tmp_path):
-    store = tmp_path / "w.zarr"
-    child = _holder(store, 60)
-    try:
-        with pytest.raises(StoreLockedError) as error, writer_lock(store):
-            pass
-        message = str(error.value)
-        assert f"process {child.pid}" in message and "on host" in message and "since" in message
-    finally:
-        child.kill()
-        child.wait()
-
-
-def test_waiting_writer_gets_the_lock_when_the_holder_finishes(tmp_path):
-    store = tmp_path / "w.zarr"
-    child = _holder(store, 1.0)
-    assert _try_lock(store) == "locked"  # not at once: the holder has it for a second
-    with writer_lock(store, wait=30):
-        assert child.wait(timeout=30) == 0  # ours only once the holder let go and ended
-
-
-def test_a_killed_writers_lock_is_taken_over(tmp_path):
-    store = tmp_path / "w.zarr"
-    child = _holder(store, 60)
-    os.kill(child.pid, signal.SIGKILL)
-    child.wait()
-    with writer_lock(store):  # at once: the kernel dropped the dead process's lock
-        pass
-
-
-def test_another_thread_is_refused_but_the_same_thread_reenters(tmp_path):
-    import threading
-
-    store = tmp_path / "w.zarr"
-    seen = []
-    with writer_lock(store), writer_lock(store):  # re-entrant in one thread
-        thread = threading.Thread(target=lambda: seen.append(_try_lock(store)))
-        thread.start()
-        thread.join()
-    assert seen == ["locked"]
-    assert _try_lock(store) == "free"
-
-
-def _try_lock(store) -> str:
-    try:
-        with writer_lock(store):
-            return "free"
-    except StoreLockedError:
-        return "locked"

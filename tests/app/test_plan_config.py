@@ -6,8 +6,9 @@ import pytest
 import yaml
 from helpers import table2_config
 
-from sgpgrid import ConfigError, config_from_dict, load_config
 from sgpgrid.app.cli import main
+from sgpgrid.app.config import config_from_dict, load_config
+from sgpgrid.errors import ConfigError
 
 P1 = [-0.3, 1.2, 1.4, -27, 9, -9]
 P2 = [-0.6, 0.6, 0.9, -9, -54, 0]
@@ -20,10 +21,12 @@ def _config(**sections):
 
 
 def test_the_plan_section_in_degrees_becomes_radians():
-    config = config_from_dict(_config(plan={"start": P1, "goal": P2, "seed": 3, "cost": False}))
+    config = config_from_dict(
+        _config(plan={"start": P1, "goal": P2, "seed": 3, "objective": "length"})
+    )
     assert config.plan.start[3] == pytest.approx(math.radians(-27))
     assert config.plan.goal[:3] == (-0.6, 0.6, 0.9)
-    assert (config.plan.seed, config.plan.cost, config.plan.time_limit) == (3, False, 1.0)
+    assert (config.plan.seed, config.plan.objective, config.plan.time_limit) == (3, "length", 1.0)
     assert config.stages[-1] == "plan"  # a plan section adds the stage by default
 
 
@@ -40,7 +43,14 @@ def test_the_assembly_section_defaults_to_the_nearest_mode():
         ({"plan": {"start": P1[:5], "goal": P2}}, r"plan\.start: must be a list of 6 numbers"),
         ({"plan": {"start": P1, "goal": P2, "seed": -1}}, r"plan\.seed: must be a non-negative"),
         ({"plan": {"start": P1, "goal": P2, "time_limit": -1}}, r"plan\.time_limit: must be >= 0"),
-        ({"plan": {"start": P1, "goal": P2, "cost": "yes"}}, r"plan\.cost: must be true or false"),
+        (
+            {"plan": {"start": P1, "goal": P2, "objective": "yes"}},
+            r"plan\.objective: must be one of \['clearance', 'length'\], got 'yes'",
+        ),
+        (
+            {"plan": {"start": P1, "goal": P2, "cost": True}},
+            r"plan\.cost: unknown key; allowed here: .*'objective'",
+        ),
         ({"plan": {"start": P1}, "stages": ["evaluate", "plan"]}, r"plan: the plan stage needs"),
         ({"assembly": {"target": P1}}, r"assembly: the assembly stage needs"),
         ({"assembly": [1, 2]}, r"assembly: must be a mapping"),

@@ -36,6 +36,7 @@ from dk_reference import (
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import sgpgrid.errors
 import sgpgrid.model
 from sgpgrid import Mechanism, SgpgridError
 from sgpgrid import paper as paper_constants
@@ -369,6 +370,24 @@ def test_error_classes():
     assert issubclass(DKConvergenceError, SgpgridError)
     assert issubclass(DKConvergenceError, RuntimeError)
     for name in ("NotOctahedralError", "DKConvergenceError", "LegsError"):
-        assert getattr(sgpgrid.model, name) is getattr(dk_module, name)
-        assert name in sgpgrid.model.__all__
+        cls = getattr(sgpgrid.errors, name)  # defined once, in sgpgrid.errors
+        assert name in sgpgrid.errors.__all__ and cls.__module__ == "sgpgrid.errors"
+        assert getattr(dk_module, name) is cls
     assert sgpgrid.model.direct_kinematics is dk_module  # the module, not a function
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda m: m.dk("abcdef"), "legs must be an array of numbers"),
+        (lambda m: m.dk([1j] * 6), "legs must be an array of numbers"),
+        (lambda m: m.dk_near([1.0] * 6, ["x"] * 6), "guess must be an array of numbers"),
+        (lambda m: m.dk_near([1.0] * 6, list(paper_constants.P1), tol="a"), "tol must be"),
+        (lambda m: m.dk_near([1.0] * 6, list(paper_constants.P1), max_iter=2.5), "max_iter"),
+        (lambda m: octahedral_pattern(m.base, m.platform, tol=None), "tol must be"),
+        (lambda m: direct_kinematics(m.base, [["a"] * 3] * 6, [1.0] * 6), "platform must be"),
+    ],
+)
+def test_malformed_dk_arguments_are_legs_errors(call, message):
+    with pytest.raises(LegsError, match=message):
+        call(Mechanism.paper())

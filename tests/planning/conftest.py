@@ -10,15 +10,20 @@ from sgpgrid.stages.pipeline import build_workspace
 
 
 def store_with_state(path, state: np.ndarray, chunks, mechanism=None, grid=None):
-    """A workspace whose state is ``state`` (as if evaluated), ready for labelling."""
+    """A workspace whose state is ``state`` (as if evaluated), ready for labelling: as the
+    evaluation does, only the chunks that hold a cell are written, and the occupancy record
+    counts each chunk's cells."""
+    from sgpgrid.store.blocks import write_block
     from sgpgrid.store.occupancy import COUNT_FIELDS
 
     mechanism = mechanism or sgpgrid.Mechanism.paper()
     ws = sgpgrid.Workspace.create(path, mechanism, grid, chunks)
-    ws.grid_array("state", np.int8)[...] = state
+    array = ws.grid_array("state", np.int8)
     checkpoint = ws.checkpoint("evaluate", COUNT_FIELDS)
     for index in ws.all_chunks():
         block = state[ws.chunk_slices(index)]
+        if np.any(block):
+            write_block(array, index, block)
         checkpoint.mark(index, [int((block == 1).sum()), int((block == -1).sum()), 0, 0])
     checkpoint.flush()
     ws.set_stage("evaluate", complete=True)
@@ -31,9 +36,7 @@ def eq17(tmp_path_factory):
     lower, upper = zip(*paper.PATH_BOUNDS, strict=True)
     grid = sgpgrid.Grid(lower, upper, paper.PATH_N)
     path = tmp_path_factory.mktemp("eq17") / "workspace.zarr"
-    ws = build_workspace(
-        sgpgrid.Mechanism.paper(), grid, path, execution=sgpgrid.Execution(progress=False)
-    )
+    ws = build_workspace(sgpgrid.Mechanism.paper(), grid, path, progress=False)
     clearance(ws, progress=False)
     return ws
 
@@ -47,7 +50,7 @@ def component_poses(eq17):
     found = {}
     for aspect in (1, -1):
         component = eq17.largest_component(aspect)
-        validity = Validity(eq17, component)
+        validity = Validity(eq17, component, progress=False)
         poses = validity.cell_poses(rng.integers(0, len(validity.component), 200))
         found[aspect] = (component, poses[validity.is_valid_batch(poses)])
     return found

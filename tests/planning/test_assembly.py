@@ -31,7 +31,7 @@ def test_the_modes_of_px1_include_px2_nearest_first(eq17):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_px1_to_px2_keeps_the_legs_and_the_negative_aspect(eq17, seed):
-    result = plan_assembly_change(eq17, paper.PX1, seed=seed, time_limit=0, reuse=False)
+    result = plan_assembly_change(eq17, paper.PX1, seed=seed, time_limit=0, progress=False)
     m = eq17.mechanism
     np.testing.assert_array_equal(result.path[0], paper.PX1)
     assert np.allclose(result.path[-1], paper.PX2, atol=0.02)

@@ -15,7 +15,7 @@ pytestmark = pytest.mark.slow
 
 def _corridor(eq17):
     """A face-connected chain of real positive cells, each step a valid motion."""
-    validity = Validity(eq17, eq17.largest_component(1))
+    validity = Validity(eq17, eq17.largest_component(1), progress=False)
     cells = validity.component.cells
     rng = np.random.default_rng(0)
     for _ in range(50):
@@ -45,14 +45,14 @@ def test_the_planner_crosses_a_one_cell_corridor(eq17, tmp_path):
     state = np.zeros(eq17.grid.shape, np.int8)
     state.reshape(-1)[flat] = 1
     ws = store_with_state(tmp_path / "corridor.zarr", state, eq17.chunks, grid=eq17.grid)
-    table = sgpgrid.label(ws, progress=False)
+    table = sgpgrid.label(ws, progress=False).components
     assert len(table) == 1 and int(table.cells[0]) == flat.size  # one component: the corridor
     clearance(ws, progress=False)
-    assert ws.group["clearance"][...].max() == 1.0  # every corridor cell touches the outside
-    result = plan(ws, poses[0], poses[-1], time_limit=0.2, reuse=False)
+    assert ws.clearance[...].max() == 1.0  # every corridor cell touches the outside
+    result = plan(ws, poses[0], poses[-1], seed=0, time_limit=0.2, progress=False)
     inside = set(flat.tolist())
     # every pose of the path lies in a corridor cell (or on the face between two of them)
     index = np.floor((result.path - np.array(ws.grid.lower)) / ws.grid.spacing + 0.5)
     cells = np.ravel_multi_index(tuple(index.astype(np.int64).T), ws.grid.shape)
     assert np.mean([c in inside for c in cells.tolist()]) > 0.99
-    assert Validity(ws, 1).is_valid_batch(result.path).all()
+    assert Validity(ws, 1, progress=False).is_valid_batch(result.path).all()

@@ -11,7 +11,7 @@ from reference import state as reference_state
 import sgpgrid
 from sgpgrid import paper
 from sgpgrid.errors import DisconnectedError, InvalidPoseError, StageMissingError
-from sgpgrid.planning import Validity, clear_roadmaps, plan
+from sgpgrid.planning import Planner, Validity, plan
 
 # the 21^6 grid: pointless without the JIT, so not in `make coverage`
 pytestmark = pytest.mark.slow
@@ -39,17 +39,24 @@ def test_random_pairs_give_paths_the_reference_accepts(eq17, component_poses, as
     component, poses = component_poses[aspect]
     for i in range(4):
         start, goal = poses[2 * i], poses[2 * i + 1]
-        result = plan(eq17, start, goal, seed=i, time_limit=0, reuse=False)
+        result = plan(eq17, start, goal, seed=i, time_limit=0, progress=False)
         assert (result.component, result.aspect) == (component, aspect)
         _check_path(eq17, result, start, goal)
 
 
 def test_the_papers_p1_to_p2(eq17):
-    result = plan(eq17, paper.P1, paper.P2, time_limit=0.3)
+    result = plan(eq17, paper.P1, paper.P2, seed=0, time_limit=0.3, progress=False)
     assert result.aspect == 1
     _check_path(eq17, result, np.array(paper.P1), np.array(paper.P2))
-    assert result.first_path_iteration <= result.best_iteration <= result.iterations
-    assert result.history[0][2] >= result.cost  # anytime: the best cost only falls
+    assert result.first_path_samples <= result.best_samples <= result.samples
+    assert result.history[0][2] >= result.history[-1][2]  # anytime: the best cost only falls
+    values = [h[2] for h in result.history]
+    assert all(a > b for a, b in zip(values[:-1], values[1:], strict=True))
+    assert [h[1] for h in result.history] == sorted(h[1] for h in result.history)
+    assert (result.history[0][1], result.history[-1][1]) == (
+        result.first_path_samples,
+        result.best_samples,
+    )
 
 
 def test_poses_off_the_nodes_are_planned_exactly(eq17, component_poses):
@@ -57,42 +64,55 @@ def test_poses_off_the_nodes_are_planned_exactly(eq17, component_poses):
     rng = np.random.default_rng(3)
     for pose in poses[:10]:
         jittered = pose + rng.uniform(-0.2, 0.2, 6) * eq17.grid.spacing
-        if Validity(eq17, eq17.largest_component(1)).is_valid(jittered):
-            result = plan(eq17, jittered, poses[-1], time_limit=0)
+        if Validity(eq17, eq17.largest_component(1), progress=False).is_valid(jittered):
+            result = plan(eq17, jittered, poses[-1], seed=0, time_limit=0, progress=False)
             _check_path(eq17, result, jittered, poses[-1])
             return
     pytest.fail("no jittered pose stayed valid")
 
 
-def test_length_only_cost_is_the_waypoint_length(eq17, component_poses):
+def test_the_length_objective_is_the_length(eq17, component_poses):
     _, poses = component_poses[-1]
-    result = plan(eq17, poses[0], poses[1], cost=False, time_limit=0.2, reuse=False)
+    result = plan(
+        eq17, poses[0], poses[1], objective="length", seed=0, time_limit=0.2, progress=False
+    )
     index = (result.waypoints - np.array(eq17.grid.lower)) / eq17.grid.spacing
-    assert result.cost == pytest.approx(np.linalg.norm(np.diff(index, axis=0), axis=1).sum())
+    # the search's best waypoint path, and the returned (smoothed) path
+    waypoint_length = np.linalg.norm(np.diff(index, axis=0), axis=1).sum()
+    assert result.history[-1][2] == pytest.approx(waypoint_length)
+    assert result.objective == "length"
+    assert result.objective_value == pytest.approx(result.length)
 
 
 def test_more_budget_never_costs_more(eq17, component_poses):
     _, poses = component_poses[1]
-    first = plan(eq17, poses[4], poses[5], seed=5, time_limit=0, reuse=False)
-    longer = plan(eq17, poses[4], poses[5], seed=5, iterations=2000, time_limit=1e9, reuse=False)
-    assert longer.cost <= first.cost + 1e-12
-    assert longer.first_path_iteration == first.first_path_iteration
+    first = plan(eq17, poses[4], poses[5], seed=5, time_limit=0, progress=False)
+    longer = plan(
+        eq17, poses[4], poses[5], seed=5, max_samples=2000, time_limit=1e9, progress=False
+    )
+    assert longer.history[-1][2] <= first.history[-1][2] + 1e-12
+    assert longer.first_path_samples == first.first_path_samples
 
 
 @pytest.mark.parametrize("budget", [1, 33, 100, 2000])
-def test_the_iteration_budget_is_met_exactly(eq17, component_poses, budget):
+def test_the_sample_budget_is_met_exactly(eq17, component_poses, budget):
     _, poses = component_poses[1]
-    result = plan(eq17, poses[2], poses[3], seed=2, iterations=budget, time_limit=1e9, reuse=False)
-    assert result.iterations <= budget
-    assert result.iterations == budget
+    result = plan(
+        eq17, poses[2], poses[3], seed=2, max_samples=budget, time_limit=1e9, progress=False
+    )
+    assert result.samples <= budget
+    assert result.samples == budget
 
 
 def test_a_kept_roadmap_answers_the_next_query(eq17, component_poses):
     _, poses = component_poses[1]
-    clear_roadmaps()
-    plan(eq17, poses[6], poses[7], seed=11, iterations=500, time_limit=1e9)
-    again = plan(eq17, poses[8], poses[9], seed=11, time_limit=0)
-    assert again.iterations == 0 or again.first_path_iteration == 0
+    planner = Planner(eq17, eq17.largest_component(1), seed=11, progress=False)
+    planner.solve(poses[6], poses[7], max_samples=500, time_limit=1e9)
+    nodes = len(planner.roadmap)
+    again = planner.solve(poses[8], poses[9], time_limit=0)
+    # the first path came from the kept roadmap (or the guide), without a new sample
+    assert (again.samples, again.first_path_samples, planner.samples) == (0, 0, 500)
+    assert len(planner.roadmap) >= nodes
 
 
 _SUBPROCESS = """
@@ -100,7 +120,7 @@ import sys, numpy as np, sgpgrid
 
 ws = sgpgrid.open_workspace(sys.argv[1])
 start, goal = np.load(sys.argv[2])
-result = sgpgrid.plan(ws, start, goal, seed=3, iterations=600, time_limit=1e9)
+result = sgpgrid.plan(ws, start, goal, seed=3, max_samples=600, time_limit=1e9, progress=False)
 np.save(sys.argv[3], result.path)
 """
 
@@ -163,7 +183,7 @@ def test_a_store_without_clearance_names_the_command(tmp_path):
         sgpgrid.Mechanism.paper(),
         grid,
         tmp_path / "ws.zarr",
-        execution=sgpgrid.Execution(progress=False),
+        progress=False,
     )
     with pytest.raises(StageMissingError, match="sgpgrid clearance"):
         plan(ws, paper.P1, paper.P2)

@@ -16,15 +16,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.ndimage import distance_transform_edt, gaussian_filter
 
-from sgpgrid.errors import StoreError
-from sgpgrid.model import Mechanism
+from sgpgrid.errors import StageMissingError
 from sgpgrid.paper import PATH_BOUNDS
 from sgpgrid.stages.clearance import clearance, stage
 from sgpgrid.stages.clearance.edt import clearance_reference
 from sgpgrid.stages.evaluate import evaluate
 from sgpgrid.stages.label import label
 from sgpgrid.store.chunking import all_chunks, chunk_count, chunk_grid, chunk_slices
-from sgpgrid.store.occupancy import COUNT_FIELDS
 from sgpgrid.workspace import Grid, Workspace, open_workspace
 
 KINDS = ("blobby", "sparse", "random", "no_zero")
@@ -56,22 +54,8 @@ def scipy_clearance(state: np.ndarray) -> np.ndarray:
     return out
 
 
-def state_workspace(path: Path, state: np.ndarray, chunks) -> Workspace:
-    """A workspace holding ``state``, with the evaluation record the stage reads."""
-    grid = Grid([0.0] * 6, [1.0] * 6, state.shape)
-    ws = Workspace.create(path, Mechanism.paper(), grid, chunks)
-    ws.grid_array("state", np.int8)[...] = state
-    counts = ws.checkpoint("evaluate", COUNT_FIELDS)
-    for index in ws.all_chunks():
-        block = state[ws.chunk_slices(index)]
-        counts.mark(index, [np.count_nonzero(block == 1), np.count_nonzero(block == -1), 0, 0])
-    counts.flush()
-    ws.set_stage("evaluate", complete=True)
-    return ws
-
-
 def check_against_oracle(ws: Workspace, state: np.ndarray, workers=2) -> np.ndarray:
-    result = clearance(ws, progress=False, workers=workers)
+    result = clearance(ws, progress=False, workers=workers).clearance
     got = result[...]
     assert got.dtype == np.float32 and got.shape == state.shape
     assert tuple(result.chunks) == tuple(ws.state.chunks)
@@ -108,7 +92,9 @@ def layouts(draw):
     kind=st.sampled_from(KINDS),
     seed=st.integers(0, 2**32 - 1),
 )
-def test_clearance_equals_scipy_on_random_padded_masks(tmp_path_factory, layout, kind, seed):
+def test_clearance_equals_scipy_on_random_padded_masks(
+    tmp_path_factory, state_workspace, layout, kind, seed
+):
     shape, chunks = layout
     state = make_state(shape, kind, seed)
     ws = state_workspace(tmp_path_factory.mktemp("random") / "ws.zarr", state, chunks)
@@ -125,14 +111,14 @@ def test_clearance_equals_scipy_on_random_padded_masks(tmp_path_factory, layout,
         ((9, 4, 3, 3, 4, 9), (2, 4, 3, 3, 4, 4), "no_zero"),  # width-1 edge chunks
     ],
 )
-def test_clearance_equals_scipy_on_fixed_layouts(tmp_path, shape, chunks, kind):
+def test_clearance_equals_scipy_on_fixed_layouts(tmp_path, state_workspace, shape, chunks, kind):
     state = make_state(shape, kind, 2024)
     ws = state_workspace(tmp_path / "ws.zarr", state, chunks)
     check_against_oracle(ws, state)
 
 
 # -- 2. all-zero chunks -----------------------------------------------------------------------
-def test_all_zero_chunks_of_the_clearance_are_never_written(tmp_path):
+def test_all_zero_chunks_of_the_clearance_are_never_written(tmp_path, state_workspace):
     shape, chunks = (7, 6, 5, 5, 4, 6), (3, 4, 2, 5, 3, 4)
     state = make_state(shape, "blobby", 7)
     every = all_chunks(chunk_grid(shape, chunks))
@@ -155,13 +141,13 @@ def test_all_zero_chunks_of_the_clearance_are_never_written(tmp_path):
     for index in zero:
         assert not chunk_file(store, "clearance", index).exists(), index
         assert not np.any(got[ws.chunk_slices(index)])
-        assert not np.any(ws.group["clearance"].blocks[index])
+        assert not np.any(ws.clearance.read_chunk(index))
     # the passes' work records and checkpoints are gone once the stage is complete
     assert not (store / stage.WORK).exists()
     assert not any((store / "checkpoint").glob("clearance_pass*"))
 
 
-def test_an_all_zero_state_writes_no_chunk_and_records_max_zero(tmp_path):
+def test_an_all_zero_state_writes_no_chunk_and_records_max_zero(tmp_path, state_workspace):
     state = np.zeros((5, 4, 3, 3, 4, 5), np.int8)
     with zarr.config.set({"array.write_empty_chunks": True}):
         ws = state_workspace(tmp_path / "ws.zarr", state, (2, 4, 3, 2, 4, 3))
@@ -190,7 +176,7 @@ def reference_in_box(state: np.ndarray) -> np.ndarray:
 def test_paper_workspace_clearance_equals_the_reference(paper, tmp_path):
     chunks = (4, 4, 11, 6, 11, 6)  # 3 x 3 x 1 x 2 x 1 x 2 chunks, partial edge chunks
     ws = evaluate(paper, eq17_grid(11), tmp_path / "ws.zarr", chunks=chunks, progress=False)
-    got = clearance(ws, progress=False, workers=2)[...]
+    got = clearance(ws, progress=False, workers=2).clearance[...]
     state = ws.state[...]
     assert np.count_nonzero(state == 1) > 1000 and np.count_nonzero(state == -1) > 1000
     expected = reference_in_box(state)
@@ -228,7 +214,7 @@ KILL_CHUNKS = (6, 6, 6, 17, 17, 17)  # chunk grid (3, 3, 3, 1, 1, 1): 4 passes
 
 def _flags(store: Path, number: int) -> np.ndarray | None:
     try:
-        return zarr.open_array(str(store / "checkpoint" / f"clearance_pass{number}"), mode="r")[...]
+        return open_workspace(store).array(f"checkpoint/clearance_pass{number}")[...]
     except Exception:  # not created yet, or being written
         return None
 
@@ -272,15 +258,15 @@ def test_sigkill_mid_pass_resumes_bit_identical(paper, tmp_path):
     for number in range(killed_pass):
         assert _flags(store, number).all()  # the earlier passes were finished
     assert (store / stage.WORK).is_dir()  # the passes' work records are kept
-    resumed = clearance(killed, progress=False, workers=1)[...]
-    fresh = clearance(evaluated, progress=False, workers=2)[...]
+    resumed = clearance(killed, progress=False, workers=1).clearance[...]
+    fresh = clearance(evaluated, progress=False, workers=2).clearance[...]
     np.testing.assert_array_equal(resumed.view(np.uint32), fresh.view(np.uint32))
     assert fresh.max() > 1
     assert killed.stages["clearance"]["max"] == evaluated.stages["clearance"]["max"]
     assert not (store / stage.WORK).exists()
 
 
-def test_interrupt_in_any_pass_resumes_to_the_oracle(tmp_path, monkeypatch):
+def test_interrupt_in_any_pass_resumes_to_the_oracle(tmp_path, monkeypatch, state_workspace):
     """In-process interruptions (KeyboardInterrupt) at several points of the passes."""
     shape, chunks = (7, 6, 5, 5, 4, 6), (4, 6, 3, 5, 4, 3)
     state = make_state(shape, "blobby", 11)
@@ -316,15 +302,43 @@ def test_interrupt_in_any_pass_resumes_to_the_oracle(tmp_path, monkeypatch):
 # -- 5. errors and reruns ---------------------------------------------------------------------
 def test_clearance_needs_a_complete_evaluation(paper, tmp_path):
     ws = Workspace.create(tmp_path / "ws.zarr", paper, eq17_grid(5), (3,) * 6)
-    with pytest.raises(StoreError, match="`sgpgrid evaluate`"):
+    with pytest.raises(StageMissingError, match="`sgpgrid evaluate CONFIG`"):
         clearance(ws, progress=False)
     ws.set_stage("evaluate", complete=False)
-    with pytest.raises(StoreError, match="`sgpgrid evaluate`"):
+    with pytest.raises(StageMissingError, match="`sgpgrid evaluate CONFIG`"):
         clearance(ws, progress=False)
-    assert "clearance" not in ws.group
+    assert not (tmp_path / "ws.zarr" / "clearance").exists()
 
 
-def test_a_second_run_is_a_no_op(tmp_path, monkeypatch):
+def test_a_kill_in_the_cleanup_window_is_cleaned_up_by_the_next_run(
+    tmp_path, monkeypatch, state_workspace
+):
+    shape, chunks = (6, 5, 4, 4, 5, 6), (3, 5, 2, 4, 5, 4)  # 3 passes
+    state = make_state(shape, "blobby", 5)
+    store = tmp_path / "ws.zarr"
+    ws = state_workspace(store, state, chunks)
+
+    def killed(*args):
+        raise KeyboardInterrupt("killed after the stage was recorded complete")
+
+    monkeypatch.setattr(stage, "_remove_work", killed)
+    with pytest.raises(KeyboardInterrupt):
+        clearance(ws, progress=False)
+    monkeypatch.undo()
+    assert ws.stage_complete("clearance")
+    assert (store / stage.WORK).is_dir() and any((store / "checkpoint").glob("clearance_pass*"))
+
+    def forbidden(self, column):
+        raise AssertionError(f"pass {self.number} ran again on column {column}")
+
+    monkeypatch.setattr(stage.AxisPass, "__call__", forbidden)
+    got = check_against_oracle(open_workspace(store), state)
+    assert not (store / stage.WORK).exists()
+    assert not any((store / "checkpoint").glob("clearance_pass*"))
+    np.testing.assert_array_equal(got, scipy_clearance(state))
+
+
+def test_a_second_run_is_a_no_op(tmp_path, monkeypatch, state_workspace):
     shape, chunks = (6, 5, 4, 4, 5, 6), (3, 5, 2, 4, 5, 4)
     state = make_state(shape, "blobby", 3)
     ws = state_workspace(tmp_path / "ws.zarr", state, chunks)
@@ -336,8 +350,8 @@ def test_a_second_run_is_a_no_op(tmp_path, monkeypatch):
         raise AssertionError(f"pass {self.number} ran again on column {column}")
 
     monkeypatch.setattr(stage.AxisPass, "__call__", forbidden)
-    again = clearance(open_workspace(tmp_path / "ws.zarr"), progress=False)
-    assert again.path == "clearance"
+    again = clearance(tmp_path / "ws.zarr", progress=False).clearance
+    assert again.name == "clearance"
     np.testing.assert_array_equal(again[...], first)
     assert open_workspace(tmp_path / "ws.zarr").stages["clearance"] == record
     now = {p: p.stat().st_mtime_ns for p in (tmp_path / "ws.zarr" / "clearance").rglob("*")}
@@ -345,7 +359,7 @@ def test_a_second_run_is_a_no_op(tmp_path, monkeypatch):
 
 
 # -- 6. independence of workers and chunking --------------------------------------------------
-def test_result_is_independent_of_workers_and_chunking(tmp_path):
+def test_result_is_independent_of_workers_and_chunking(tmp_path, state_workspace):
     state = make_state((8, 7, 6, 6, 5, 7), "blobby", 99)
     results = []
     for k, (chunks, workers) in enumerate(
@@ -357,7 +371,7 @@ def test_result_is_independent_of_workers_and_chunking(tmp_path):
         ]
     ):
         ws = state_workspace(tmp_path / f"ws{k}.zarr", state, chunks)
-        results.append(clearance(ws, progress=False, workers=workers)[...])
+        results.append(clearance(ws, progress=False, workers=workers).clearance[...])
     for other in results[1:]:
         np.testing.assert_array_equal(other.view(np.uint32), results[0].view(np.uint32))
     np.testing.assert_array_equal(results[0], scipy_clearance(state))

@@ -46,9 +46,7 @@ def test_clearance_on_dask_matches_local_threads(paper, tmp_path, client):
         ws = evaluate(paper, grid, tmp_path / f"{name}.zarr", chunks=(4,) * 6, progress=False)
         clearance(ws, progress=False, client=on)
         stores.append(ws)
-    np.testing.assert_array_equal(
-        stores[1].group["clearance"][...], stores[0].group["clearance"][...]
-    )
+    np.testing.assert_array_equal(stores[1].clearance[...], stores[0].clearance[...])
 
 
 def test_a_worker_killed_mid_evaluation_still_gives_the_local_store(paper, tmp_path, monkeypatch):

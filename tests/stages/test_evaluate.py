@@ -9,12 +9,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import zarr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from reference import state_grid
 
-from sgpgrid import ConfigMismatchError, Grid, Mechanism, evaluate, evaluate_box, open_workspace
+from sgpgrid import Grid, Mechanism, evaluate, open_workspace
+from sgpgrid.errors import ConfigMismatchError
+from sgpgrid.stages.evaluate import evaluate_box
 from sgpgrid.stages.evaluate._kernels.evaluate import evaluate_block
 
 HALF_PI = np.pi / 2
@@ -91,9 +92,9 @@ def test_store_round_trip_and_attributes(paper, tmp_path):
     assert again.grid == grid and again.mechanism == paper
     assert again.state.dtype == np.int8 and tuple(again.state.chunks) == (4,) * 6
     np.testing.assert_array_equal(again.state[...], evaluate_box(paper, grid)[0])
-    meta = dict(again.group.attrs)["sgpgrid"]
+    meta = again.meta
     assert meta["version"] and len(meta["hash"]) == 64
-    codecs = str(again.state.metadata.codecs)
+    codecs = str(again.state.zarr.metadata.codecs)
     assert "lz4" in codecs and "crc32c" in codecs.lower()
     assert ws.stages["evaluate"]["positive"] == int(np.count_nonzero(again.state[...] == 1))
 
@@ -133,9 +134,7 @@ evaluate(Mechanism.paper(), grid, sys.argv[1], chunks=(11, 11, 11, 3, 3, 3), wor
 
 def _done_chunks(store: Path) -> int:
     try:
-        return int(
-            np.count_nonzero(zarr.open_array(str(store / "checkpoint" / "evaluate"), mode="r")[...])
-        )
+        return int(np.count_nonzero(open_workspace(store).array("checkpoint/evaluate")[...]))
     except Exception:  # not created yet, or being created
         return 0
 
@@ -188,7 +187,7 @@ def test_ctrl_c_keeps_every_finished_chunk(paper, tmp_path, monkeypatch):
 
 
 def test_chunks_too_large_for_int32_labels_are_refused(paper, tmp_path):
-    from sgpgrid import StoreError
+    from sgpgrid.errors import StoreError
 
     grid = Grid([-3, -3, 0, -1, -1, -1], [3, 3, 2, 1, 1, 1], 40)
     with pytest.raises(StoreError, match="at most 2"):

@@ -2,7 +2,8 @@
 
 Random grids (sizes, bounds, resolutions) of the paper's 3-3 mechanism (closed form) and of
 random 6-6 geometries (general 6 x 6 determinant), with leg limits drawn so that the inner
-shells (the holes the new kernel skips) cut through the grid.
+shells (the holes the new kernel skips) cut through the grid; and the kernel's cap on
+Hadamard's bound, which must hold at every pose with legs inside.
 """
 
 import numpy as np
@@ -11,7 +12,8 @@ from hypothesis import strategies as st
 from reference_evaluate import evaluate_block_plain
 
 from sgpgrid import Grid, Mechanism
-from sgpgrid.stages.evaluate._kernels.evaluate import evaluate_block
+from sgpgrid.model._kernels import kinematics as _k
+from sgpgrid.stages.evaluate._kernels.evaluate import _hadamard_cap, evaluate_block
 
 
 def _both(mech: Mechanism, grid: Grid):
@@ -71,3 +73,18 @@ def test_on_the_table2_grid_with_holes_through_it():
     assert np.count_nonzero(plain) > 5_000
     np.testing.assert_array_equal(fast, plain)
     assert written.sum() == np.count_nonzero(plain)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.1, 3.0))
+def test_hadamard_cap_bounds_every_pose_with_legs_inside(seed, spread):
+    rng = np.random.default_rng(seed)
+    base = spread * rng.normal(size=(6, 3))
+    platform = spread * rng.normal(size=(6, 3))
+    rm, offsets = np.empty((6, 3)), np.empty((6, 3))
+    for pose in rng.uniform(-2, 2, size=(200, 6)):
+        _k.pose_anchors(pose, base, platform, rm, offsets)
+        longest = np.linalg.norm(pose[:3] + offsets, axis=1).max()
+        # the tightest leg limit this pose satisfies: the cap must hold there too
+        cap = _hadamard_cap(platform, np.nextafter(longest, np.inf))
+        assert _k.twist_bound(pose[0], pose[1], pose[2], rm, offsets) <= cap

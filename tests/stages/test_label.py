@@ -1,18 +1,24 @@
-"""Out-of-core labeller against scipy.ndimage.label, plus resume and error cases."""
+"""Stage ``label``: the out-of-core labeller against scipy.ndimage.label, resume and error
+cases; on workspaces, paper Table 1's filtered counts, pose queries and the CLI."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import scipy.ndimage as ndi
+import yaml
 import zarr
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sgpgrid.errors import GridError, StoreError
+from sgpgrid.app.cli import main
+from sgpgrid.errors import GridError, StageMissingError, StoreError
+from sgpgrid.paper import TABLE1 as PAPER_TABLE1
+from sgpgrid.stages.evaluate import evaluate
 from sgpgrid.stages.label import passes, relabel
 from sgpgrid.stages.label._kernels import unionfind as uf
-from sgpgrid.stages.label.stage import label_array, label_store, label_workspace
+from sgpgrid.stages.label.stage import label, label_array, label_group
+from sgpgrid.workspace import Grid, Workspace, open_workspace
 from sgpgrid.workspace.components import ComponentTable
 
 MAX_CHUNKS = 48  # keeps each hypothesis example to a fraction of a second
@@ -146,14 +152,6 @@ def test_independent_of_chunking_and_workers():
     check_against_scipy(state, *first)
 
 
-def _store(state: np.ndarray, chunks) -> zarr.Group:
-    group = zarr.open_group(zarr.storage.MemoryStore(), mode="w")
-    array = group.create_array("state", shape=state.shape, chunks=chunks, dtype="int8")
-    array[...] = state
-    group.attrs["stages"] = {"evaluate": {"complete": True}}
-    return group
-
-
 def _interrupt_after(monkeypatch, name: str, calls: int) -> list[int]:
     original = getattr(uf, name)
     count = [0]
@@ -194,63 +192,73 @@ def _count_calls(monkeypatch, task_class) -> list[int]:
     return count
 
 
-def _same_result(group: zarr.Group, expected: zarr.Group):
-    np.testing.assert_array_equal(group["labels"][...], expected["labels"][...])
-    assert group["labels"].dtype == expected["labels"].dtype
-    a, b = ComponentTable.load(group), ComponentTable.load(expected)
+def _same_result(ws: Workspace, expected: Workspace):
+    np.testing.assert_array_equal(ws.labels[...], expected.labels[...])
+    assert ws.labels.dtype == expected.labels.dtype
+    a, b = ws.components, expected.components
     for name in ("id", "aspect", "cells", "bbox_lo", "bbox_hi", "representative"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
 @pytest.mark.parametrize("stage", ["local", "relabel"])
-def test_resume_after_interruption(monkeypatch, stage):
+def test_resume_after_interruption(monkeypatch, tmp_path, state_workspace, stage):
     rng = np.random.default_rng(3)
     state = rng.choice(np.array([-1, 0, 1], np.int8), size=(7, 6, 5), p=[0.45, 0.1, 0.45])
     chunks = (3, 2, 4)  # 3 * 3 * 2 = 18 chunks
-    expected = _store(state, chunks)
-    label_store(expected, workers=1, progress=False)
+    expected = state_workspace(tmp_path / "expected.zarr", state, chunks)
+    label(expected, workers=1, progress=False)
 
-    group = _store(state, chunks)
+    store = tmp_path / "ws.zarr"
+    ws = state_workspace(store, state, chunks)
     task_class = passes.LocalTask if stage == "local" else relabel.RelabelTask
     _interrupt_task_after(monkeypatch, task_class, 7)
     with pytest.raises(KeyboardInterrupt):
-        label_store(group, workers=1, progress=False)
+        label(ws, workers=1, progress=False)
     monkeypatch.undo()
-    assert "label" not in group.attrs["stages"]
-    assert int(group[f"checkpoint/{passes.LOCAL_STAGE}"][...].sum()) == (
+    assert "label" not in ws.stages
+    assert int(ws.array(f"checkpoint/{passes.LOCAL_STAGE}")[...].sum()) == (
         7 if stage == "local" else 18
     )
 
     local_calls = _count_calls(monkeypatch, passes.LocalTask)
     relabel_calls = _count_calls(monkeypatch, relabel.RelabelTask)
-    label_store(group, workers=1, progress=False)
+    label(ws, workers=1, progress=False)
     # finished chunks are skipped, in whichever pass the run was killed
     assert local_calls[0] == (18 - 7 if stage == "local" else 0)
     assert relabel_calls[0] == (18 if stage == "local" else 18 - 7)
-    _same_result(group, expected)
-    record = group.attrs["stages"]["label"]
+    _same_result(open_workspace(store), expected)
+    record = ws.stages["label"]
     assert record["complete"] is True
-    assert record["components"] == len(ComponentTable.load(expected))
-    assert group.attrs["stages"]["evaluate"] == {"complete": True}
-    assert passes.Records(group, 0).keys() == []
-    assert f"checkpoint/{passes.LOCAL_STAGE}" not in group
-    assert f"checkpoint/{passes.RELABEL_STAGE}" not in group
+    assert record["components"] == len(expected.components)
+    assert ws.stages["evaluate"] == {"complete": True}
+    assert not (store / passes.WORK).exists()
+    assert not (store / "checkpoint" / passes.LOCAL_STAGE).exists()
+    assert not (store / "checkpoint" / passes.RELABEL_STAGE).exists()
 
 
-def test_complete_store_is_noop_unless_overwrite(monkeypatch):
-    state = np.array([[1, 1, 0, -1], [0, 1, 0, -1], [-1, 0, 1, 1]], np.int8)
-    group = _store(state, (2, 3))
-    table = label_store(group, progress=False)
-    record = group.attrs["stages"]["label"]
+def _thin(rows) -> np.ndarray:
+    """A 3-D state whose first layer is ``rows`` and whose second layer is empty."""
+    state = np.zeros((*np.shape(rows), 2), np.int8)
+    state[..., 0] = rows
+    return state
+
+
+def test_complete_store_is_noop_unless_overwrite(monkeypatch, tmp_path, state_workspace):
+    state = _thin([[1, 1, 0, -1], [0, 1, 0, -1], [-1, 0, 1, 1]])
+    store = tmp_path / "ws.zarr"
+    ws = state_workspace(store, state, (2, 3, 2))
+    table = label(ws, progress=False).components
+    record = ws.stages["label"]
     assert (record["complete"], record["components"]) == (True, 4)
     calls = _interrupt_after(monkeypatch, "label_chunk", 0)
-    again = label_store(group, progress=False)  # would raise if it relabelled
+    again = label(store, progress=False).components  # would raise if it relabelled
     np.testing.assert_array_equal(again.cells, table.cells)
     monkeypatch.undo()
     calls = _count_calls(monkeypatch, passes.LocalTask)
-    label_store(group, progress=False, overwrite=True)
+    label(store, progress=False, overwrite=True)
     assert calls[0] == 4  # every chunk labelled again
-    check_against_scipy(state, group["labels"][...], ComponentTable.load(group))
+    ws = open_workspace(store)
+    check_against_scipy(state, ws.labels[...], ws.components)
 
 
 def test_table_queries():
@@ -278,16 +286,16 @@ def test_all_zero_and_all_one():
 def test_errors():
     group = zarr.open_group(zarr.storage.MemoryStore(), mode="w")
     with pytest.raises(StoreError, match="no 'state'"):
-        label_store(group, progress=False)
+        label_group(group, progress=False)
     with pytest.raises(StoreError, match="component table"):
         ComponentTable.load(group)
     group.create_array("state", shape=(3, 3), chunks=(2, 2), dtype="int16", fill_value=0)
     with pytest.raises(StoreError, match="int8"):
-        label_store(group, progress=False)
+        label_group(group, progress=False)
     grid = group.create_array("grid", shape=(3, 3), chunks=(2, 2), dtype="int8")
     grid[...] = np.array([[0, 1, 2]] * 3)
     with pytest.raises(StoreError, match="values other than"):
-        label_store(group, state_name="grid", progress=False)
+        label_group(group, state_name="grid", progress=False)
     with pytest.raises(GridError):
         label_array(np.full((3, 3), 0.5), 2)
 
@@ -297,19 +305,70 @@ def test_label_dtype_widens():
     assert relabel.label_dtype(2**31) == np.int64
 
 
-def test_label_workspace_needs_evaluation():
-    class Workspace:  # the two members label_workspace uses
-        def __init__(self, group):
-            self.group = group
-
-        def require_complete(self, stage, hint):
-            if not self.group.attrs["stages"].get(stage, {}).get("complete"):
-                raise StoreError(f"stage {stage!r} is not complete; {hint}")
-
-    state = np.array([[1, 0, 1], [1, 0, -1]], np.int8)
-    group = _store(state, (1, 2))
-    table = label_workspace(Workspace(group), progress=False)
+def test_label_of_a_workspace_needs_its_evaluation(tmp_path, state_workspace):
+    ws = state_workspace(tmp_path / "ws.zarr", _thin([[1, 0, 1], [1, 0, -1]]), (1, 2, 2))
+    table = label(ws, progress=False).components
     assert table.cells.tolist() == [2, 1, 1]
-    group.attrs["stages"] = {}
+    grid = Grid([0.0] * 3, [1.0] * 3, (2, 3, 2))
+    bare = Workspace.create(tmp_path / "bare.zarr", ws.mechanism, grid, (1, 2, 2))
+    with pytest.raises(StageMissingError, match="evaluate"):
+        label(bare, progress=False)
+
+
+# -- workspaces of the paper's mechanism ----------------------------------------------------
+
+TABLE1 = [(n, row[1], row[3]) for n, row in PAPER_TABLE1.items() if n <= 101]  # paper Table 1
+
+
+@pytest.mark.parametrize(("n", "unfiltered", "filtered"), TABLE1)
+def test_table1_filtered_counts(paper, tmp_path, n, unfiltered, filtered):
+    grid = Grid([-3, -3, 0], [3, 3, 2], n)
+    ws = evaluate(paper, grid, tmp_path / "t1.zarr", chunks=(n // 3 + 1,) * 3, progress=False)
+    table = label(ws, progress=False).components
+    assert table.cells[table.aspect == 1].sum() == unfiltered
+    largest = ws.largest_component(1)
+    assert table.cells[largest - 1] == filtered
+    assert ws.largest_component(-1) == 0  # no negative aspect at orientation 0
+
+
+def test_component_of_a_pose_and_scipy_agreement(paper, tmp_path):
+    h = np.pi / 6
+    grid = Grid([-3, -3, 0, -h, -h, -h], [3, 3, 2, h, h, h], 9)
+    ws = evaluate(paper, grid, tmp_path / "b.zarr", chunks=(4, 5, 3, 4, 4, 4), progress=False)
+    label(ws, progress=False)
+    state = ws.state[...]
+    labels = ws.labels[...]
+    structure = ndi.generate_binary_structure(6, 1)
+    for aspect in (1, -1):
+        ref, n = ndi.label(state == aspect, structure)
+        assert ws.components.count(aspect) == n
+        sizes = np.bincount(ref.ravel())[1:]
+        assert ws.components.cells[ws.largest_component(aspect) - 1] == sizes.max()
+    index = tuple(int(i) for i in np.argwhere(labels > 0)[0])
+    assert ws.component_of(grid.pose(index)) == labels[index]
+
+
+def test_label_needs_a_complete_evaluation(paper, tmp_path):
+    grid = Grid([-3, -3, 0], [3, 3, 2], 11)
+    ws = Workspace.create(tmp_path / "empty.zarr", paper, grid)
     with pytest.raises(StoreError, match="evaluate"):
-        label_workspace(Workspace(group), progress=False)
+        label(ws, progress=False)
+    with pytest.raises(StoreError, match="label"):
+        ws.labels  # noqa: B018
+
+
+def test_cli_label_store_and_config(paper, tmp_path, capsys):
+    data = {
+        "name": "c",
+        "grid": {"x": [-3, 3], "y": [-3, 3], "z": [0, 2], "n": 21},
+        "output": str(tmp_path / "out"),
+    }
+    config = tmp_path / "c.yaml"
+    config.write_text(yaml.safe_dump(data))
+    assert main(["label", str(config), "--quiet"]) == 2  # not evaluated yet
+    assert "evaluate" in capsys.readouterr().err
+    assert main(["run", str(config), "--quiet"]) == 0
+    store = tmp_path / "out" / "workspace.zarr"
+    assert open_workspace(store).components.cells.max() == 307
+    assert main(["label", str(store), "--quiet"]) == 0
+    assert main(["label", str(tmp_path / "nothing"), "--quiet"]) == 2

@@ -16,7 +16,7 @@ from helpers import table2_config
 
 from sgpgrid.app.cli import main
 from sgpgrid.errors import StoreDamagedError
-from sgpgrid.stages.label import label_workspace
+from sgpgrid.stages.label import label
 from sgpgrid.stages.verify import verify
 from sgpgrid.workspace import open_workspace
 
@@ -53,7 +53,7 @@ def _chunk_files(store: Path, array: str) -> list[Path]:
 
 def _contents(store: Path) -> dict:
     ws = open_workspace(store)
-    out = {name: ws.group[name][...] for name in ("state", "labels", "clearance")}
+    out = {name: getattr(ws, name)[...] for name in ("state", "labels", "clearance")}
     table = ws.components
     out |= {f"table_{f}": getattr(table, f) for f in ("aspect", "cells", "representative")}
     stages = {k: {f: v for f, v in r.items() if "seconds" not in f} for k, r in ws.stages.items()}
@@ -88,25 +88,30 @@ def test_a_deleted_chunk_is_reported_and_recomputed(pristine, damaged, capsys):
     assert main(["info", str(store)]) == 0
     assert "DAMAGED" in capsys.readouterr().out  # info runs the cheap checks too
     with pytest.raises(StoreDamagedError, match=rf"'state', chunk \({index[0]}, "):
-        label_workspace(open_workspace(store), overwrite=True, progress=False)
+        label(open_workspace(store), overwrite=True, progress=False)
     assert main(["run", str(config), "--quiet"]) == 0
     capsys.readouterr()
     assert _verify_exit(store, capsys)[0] == 0
     _assert_identical(store, pristine / "out" / "workspace.zarr")
 
 
-def test_a_truncated_chunk_is_an_error_naming_it(damaged, capsys):
+def test_a_truncated_chunk_is_an_error_naming_it(pristine, damaged, capsys):
     config, store = damaged
     victim = _chunk_files(store, "labels")[0]
     victim.write_bytes(victim.read_bytes()[:10])
     code, out = _verify_exit(store, capsys)
     assert code == 1 and "labels chunk" in out and "cannot be decoded" in out
-    # the volume stage reads the labels: a one-line error naming the chunk, exit 2
-    ws = open_workspace(store)
-    del ws.group["projection"]
-    assert main(["run", str(config), "--quiet"]) == 2
-    err = capsys.readouterr().err
-    assert "array 'labels', chunk" in err and "sgpgrid verify" in err and "Traceback" not in err
+    # a read of the labels: one error naming the array, the chunk and the repair command
+    with pytest.raises(StoreDamagedError, match=r"array 'labels', chunk .*sgpgrid verify"):
+        open_workspace(store).labels[...]  # noqa: B018
+    # the projection recorded with the labels is part of the labelling: once lost, the next
+    # run's checks reset the labelling, which rewrites the damaged chunk too
+    shutil.rmtree(store / "projection")
+    assert "projection: missing (stage label)" in _verify_exit(store, capsys)[1]
+    assert main(["run", str(config), "--quiet"]) == 0
+    assert "Traceback" not in capsys.readouterr().err
+    assert _verify_exit(store, capsys)[0] == 0
+    _assert_identical(store, pristine / "out" / "workspace.zarr")
 
 
 @pytest.mark.parametrize("array", ["state", "labels", "clearance"])
@@ -159,6 +164,7 @@ def test_a_chunk_where_the_record_says_empty_is_damage(damaged, capsys):
     empty = next(
         i for i in np.ndindex(*ws.chunk_grid) if tuple(map(str, i)) not in present
     )  # a chunk with no cell of either aspect: no file
-    ws.group["state"].blocks[empty] = np.ones(ws.group["state"].blocks[empty].shape, np.int8)
+    state = ws.state.zarr
+    state.blocks[empty] = np.ones(state.blocks[empty].shape, np.int8)
     code, out = _verify_exit(store, capsys)
     assert code == 1 and f"state chunk {empty}: holds data where the record says" in out

@@ -1,29 +1,130 @@
-"""Any store Zarr and fsspec open: a ``memory://`` URL gives the same workspace as a directory."""
+"""The Workspace (sgpgrid.workspace.workspace): each accessor needs its stage and says how
+to add it with a command that works; a store of another format is refused in one line; any
+store Zarr and fsspec open (a ``memory://`` URL) gives the same workspace as a directory."""
+
+import re
 
 import numpy as np
+import pytest
+import zarr
+from built_store import CHUNKS, GRID, build
 
 import sgpgrid
-from sgpgrid.stages.clearance import clearance
-from sgpgrid.stages.evaluate import evaluate
-from sgpgrid.stages.verify import verify
-from sgpgrid.workspace import Grid, open_workspace
+from sgpgrid.errors import StageMissingError, StoreError
+from sgpgrid.workspace import Grid, Workspace, open_workspace
+from sgpgrid.workspace.workspace import STORE_FORMAT
 
 
-def _build(target, mechanism):
-    grid = Grid((-1, -1, 0.6, -0.3, -0.3, -0.3), (1, 1, 1.8, 0.3, 0.3, 0.3), (7, 6, 5, 4, 5, 6))
-    ws = evaluate(mechanism, grid, target, chunks=(4, 3, 2, 4, 3, 6), progress=False)
-    sgpgrid.label(ws, progress=False)
-    clearance(ws, progress=False)
-    return ws
+def _missing(ws, accessor: str) -> str:
+    with pytest.raises(StageMissingError) as info:
+        getattr(ws, accessor) if accessor != "to_xarray" else ws.to_xarray()
+    return str(info.value)
 
 
-def test_a_memory_url_store_equals_a_local_one(tmp_path, paper):
-    local = _build(tmp_path / "w.zarr", paper)
-    memory = _build("memory://sgpgrid-test/w.zarr", paper)
+def _run_hint(text: str, stage: str) -> None:
+    """Run the ``sgpgrid <stage> STORE`` command the hint names, through the CLI."""
+    from sgpgrid.app.cli import main
+
+    command = re.search(rf"`sgpgrid {stage} (\S+)`", text)
+    assert command, text
+    assert main([stage, command.group(1), "--quiet"]) == 0
+
+
+def test_each_accessor_needs_its_stage_and_names_a_command_that_works(tmp_path, paper):
+    path = tmp_path / "w.zarr"
+    ws = Workspace.create(path, paper, Grid(*GRID), CHUNKS)
+    for accessor in ("state", "labels", "clearance", "components", "to_xarray"):
+        text = _missing(ws, accessor)
+        assert "`sgpgrid run <config>`" in text  # evaluate and run take a config
+        assert "sgpgrid evaluate " + str(path) not in text
+    assert "stage 'evaluate' is not complete" in _missing(ws, "state")
+    sgpgrid.evaluate(paper, Grid(*GRID), path, chunks=CHUNKS, progress=False)
+    ws = open_workspace(path)
+    assert ws.state.shape == GRID[2]
+    for accessor, stage in (
+        ("labels", "label"),
+        ("components", "label"),
+        ("clearance", "clearance"),
+    ):
+        text = _missing(ws, accessor)
+        assert f"stage {stage!r} is not complete" in text
+        assert f"`sgpgrid {stage} {path}`" in text and f"`sgpgrid.{stage}(ws)`" in text
+    _run_hint(_missing(ws, "labels"), "label")
+    ws = open_workspace(path)
+    assert ws.labels.dtype == np.int32 and len(ws.components) > 0
+    _run_hint(_missing(ws, "clearance"), "clearance")
+    assert open_workspace(path).clearance.dtype == np.float32
+
+
+def test_a_store_that_is_not_local_gets_the_api_hint(paper):
+    store = zarr.storage.MemoryStore()
+    ws = Workspace.create(store, paper, Grid(*GRID), CHUNKS)
+    sgpgrid.evaluate(paper, Grid(*GRID), store, chunks=CHUNKS, progress=False)
+    text = _missing(open_workspace(store), "labels")
+    assert "`sgpgrid.label(ws)`" in text and "`sgpgrid label " not in text
+    assert ws.path is None
+
+
+@pytest.mark.parametrize(
+    ("format_", "version", "expected"),
+    [
+        (1, "0.4.0", "an older sgpgrid store (store format 1, written by sgpgrid 0.4.0)"),
+        (None, "0.1.0", "an older sgpgrid store (no store format, written by sgpgrid 0.1.0)"),
+        ("2", "?", "an older sgpgrid store (store format '2', written by sgpgrid ?)"),
+    ],
+)
+def test_an_older_store_is_refused_in_one_line(built, tmp_path, format_, version, expected):
+    import shutil
+
+    path = tmp_path / "old.zarr"
+    shutil.copytree(built, path)
+    group = zarr.open_group(path, mode="r+")
+    meta = dict(group.attrs["sgpgrid"], version=version)
+    meta.pop("format")
+    group.attrs["sgpgrid"] = meta if format_ is None else {**meta, "format": format_}
+    for attempt in (
+        lambda: open_workspace(path),
+        lambda: Workspace.create(path, sgpgrid.Mechanism.paper(), Grid(*GRID), CHUNKS),
+    ):
+        with pytest.raises(StoreError) as info:
+            attempt()
+        text = str(info.value)
+        assert "\n" not in text and text.startswith(f"{path} is {expected}; ")
+        assert f"reads format {STORE_FORMAT} only" in text
+        assert "rebuild it with `sgpgrid run <config>` into a new directory, or delete it" in text
+
+
+def test_a_newer_store_asks_for_a_newer_sgpgrid(built, tmp_path):
+    import shutil
+
+    path = tmp_path / "new.zarr"
+    shutil.copytree(built, path)
+    group = zarr.open_group(path, mode="r+")
+    group.attrs["sgpgrid"] = {**group.attrs["sgpgrid"], "format": STORE_FORMAT + 1}
+    with pytest.raises(StoreError, match=f"format {STORE_FORMAT + 1}, .*upgrade sgpgrid"):
+        open_workspace(path)
+
+
+def test_the_store_records_format_2_and_its_coordinates(built):
+    ws = open_workspace(built)
+    assert STORE_FORMAT == 2 and ws.meta["format"] == 2
+    for axis, name in enumerate(ws.dimension_names):
+        coordinate = ws.array(name)
+        np.testing.assert_array_equal(coordinate[...], ws.grid.nodes(axis))
+        assert coordinate.zarr.attrs["units"] == (
+            "rad" if axis >= 3 else "length (as the mechanism)"
+        )
+
+
+def test_a_memory_url_store_equals_a_local_one(built, paper):
+    from sgpgrid.stages.verify import verify
+
+    memory = build("memory://sgpgrid-test/w.zarr", paper)
     assert memory.location == "memory://sgpgrid-test/w.zarr"
     again = open_workspace("memory://sgpgrid-test/w.zarr")  # reopened through the URL
+    local = open_workspace(built)
     for name in ("state", "labels", "clearance"):
-        np.testing.assert_array_equal(again.group[name][...], local.group[name][...])
+        np.testing.assert_array_equal(getattr(again, name)[...], getattr(local, name)[...])
     for field in ("aspect", "cells", "bbox_lo", "bbox_hi", "representative"):
         np.testing.assert_array_equal(
             getattr(again.components, field), getattr(local.components, field)
@@ -33,6 +134,6 @@ def test_a_memory_url_store_equals_a_local_one(tmp_path, paper):
 
 
 def test_a_file_url_is_the_directory(tmp_path, paper):
-    ws = _build(f"file://{tmp_path / 'w.zarr'}", paper)
+    ws = build(f"file://{tmp_path / 'w.zarr'}", paper)
     assert ws.path == tmp_path / "w.zarr"
     assert open_workspace(tmp_path / "w.zarr").stage_complete("clearance")

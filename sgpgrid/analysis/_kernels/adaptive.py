@@ -1,4 +1,5 @@
-"""Kernels of the adaptive (octree) volume of :mod:`sgpgrid.adaptive`. Arrays and scalars only.
+"""Kernels of the adaptive (octree) volume of :mod:`sgpgrid.analysis.adaptive`. Arrays and
+scalars only.
 
 Cells are addressed by integer indices ``(ix, iy, iz)`` at a refinement level ``L``: cell
 ``i`` of an axis has width ``h / 2^L`` and centre ``lo + (2 i + 1 - 2^L) h / 2^(L+1)`` (``h``

@@ -27,7 +27,7 @@ s_1 or 1 / s_1, whichever makes the larger end coefficient the leading one, so a
 a zero eigenvalue (th_1 = pi or 0); if both ends vanish the degree is dropped and th_1 at infinity
 is tried explicitly. No circle (|b_a - b_b| > l_a + l_b, ...) or no real root: no solution.
 The companion eigenvalues come from a real Francis QR (``dk_eig.hqr``): numba's
-``np.linalg.eigvals`` needs complex input for complex eigenvalues, which is ~10x slower here.
+``np.linalg.eigvals`` needs complex input for complex eigenvalues (a LAPACK zgeev per leg vector).
 
 Kernels take arrays and scalars only. Geometry in the kernels is in the base-plane frame
 (``frame`` rows: x axis, y axis, normal, origin) scaled by ``scale``; poses are in the world.

@@ -4,9 +4,9 @@ docs/model.md, section 10.1: the degree-8 polynomial of the 3-3 direct kinematic
 Waldron & Murthy 1990; Innocenti & Parenti-Castelli 1990) is solved as an eigenvalue problem.
 
 EISPACK's balanc and hqr (Francis double-shift QR in real arithmetic, as in Numerical Recipes,
-section 11.6), 1-based like the originals so the translation can be checked line by line. For
-the 8 x 8 companion matrix this takes a few microseconds; numba's ``np.linalg.eigvals`` needs
-complex input to return complex eigenvalues (zgeev), about 30 us here.
+section 11.6), 1-based like the originals so the translation can be checked line by line.
+Numba's ``np.linalg.eigvals`` would need complex input to return complex eigenvalues (zgeev),
+a LAPACK call per leg vector; real arithmetic on the 8 x 8 companion matrix avoids it.
 """
 
 from __future__ import annotations
@@ -66,9 +66,8 @@ def balance(a, n):
 def hqr(a, n, wr, wi):
     """Eigenvalues of the upper Hessenberg ``a[1:n+1, 1:n+1]`` (1-based, destroyed).
 
-    Francis double-shift QR in real arithmetic (EISPACK hqr, as in Numerical Recipes 11.6):
-    a few microseconds for n = 8, where numba's ``np.linalg.eigvals`` needs complex input
-    (zgeev, ~30 us). Fills ``wr[1:], wi[1:]``; returns False if it did not converge.
+    Francis double-shift QR in real arithmetic (EISPACK hqr, as in Numerical Recipes 11.6).
+    Fills ``wr[1:], wi[1:]``; returns False if it did not converge.
     """
     anorm = 0.0
     for i in range(1, n + 1):

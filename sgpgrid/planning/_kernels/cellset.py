@@ -1,8 +1,9 @@
 """Jitted walk-fused set membership and per-cell cost integration.
 
-Both walk the segment exactly as :func:`walk_kernels.walk_cells` does (Amanatides & Woo
-(1987), "A fast voxel traversal algorithm for ray tracing") and look every cell up in a
-sorted array of *unique* flat indices by binary search, stopping at the first missing cell.
+Both walk the segment exactly as :func:`sgpgrid.planning._kernels.walk.walk_cells` does
+(Amanatides & Woo (1987), "A fast voxel traversal algorithm for ray tracing") and look every
+cell up in a sorted array of *unique* flat indices by binary search, stopping at the first
+missing cell.
 
 Consecutive cells of the walk differ by one signed stride ``s`` in flat index, and a sorted
 array of distinct integers holds fewer than ``|s|`` values strictly between them, so after
@@ -45,7 +46,7 @@ def segment_in_set(a, b, shape, sorted_cells):
     Parameters
     ----------
     a, b, shape
-        As for :func:`walk_kernels.walk_cells`.
+        As for :func:`sgpgrid.planning._kernels.walk.walk_cells`.
     sorted_cells : ndarray of int64
         Strictly increasing flat cell indices (sorted, unique).
 
@@ -77,7 +78,7 @@ def segment_cost(a, b, shape, sorted_cells, cell_values):
     Parameters
     ----------
     a, b, shape
-        As for :func:`walk_kernels.walk_cells`.
+        As for :func:`sgpgrid.planning._kernels.walk.walk_cells`.
     sorted_cells : ndarray of int64
         Strictly increasing flat cell indices: the admissible cells.
     cell_values : ndarray of float64

@@ -9,11 +9,10 @@ path at most ``weight`` times longer (the caller shortcuts it anyway). Steps lis
 
 Steps are checked as they are relaxed: with ``per_cell >= 0`` a step is taken only if the
 straight motion between the two cell nodes satisfies the state rule at ``ceil(per_cell) + 1``
-samples (:func:`motion.samples_valid`; its cell walk is the two cells, both in the
-component). Two face neighbours of one component may still be split by a thin singular
-sheet between their nodes; without the check the search returns such steps and the caller
-had to block them one search at a time (17 searches for one pair of the 21^6 grid). Written
-once for any number of dimensions.
+samples (:func:`~sgpgrid.planning._kernels.motion.samples_valid`; its cell walk is the two
+cells, both in the component). Two face neighbours of one component may still be split by a
+thin singular sheet between their nodes; without the check the search returns such steps and
+the caller had to block them one search at a time. Written once for any number of dimensions.
 """
 
 from __future__ import annotations

@@ -3,9 +3,9 @@
 From each waypoint, the farthest chain pose that a valid straight motion reaches becomes the
 next waypoint: exponential search (1, 2, 4 ... steps ahead), then binary search between the
 last reachable and the first unreachable index. The motion check is
-:func:`motion.edge_check` (the cell walk stays in the component, the state rule holds at
-dense samples). In a kernel rather than in Python because a guided first path makes tens
-of such checks of a few microseconds each, and Python's call overhead was most of it.
+:func:`~sgpgrid.planning._kernels.motion.edge_check` (the cell walk stays in the component, the
+state rule holds at dense samples). In a kernel rather than in Python because a guided first
+path makes tens of such short checks, and Python's call overhead would be most of their cost.
 """
 
 from __future__ import annotations

@@ -1,10 +1,10 @@
 """Batch (many segments) versions of the walk kernels, embarrassingly parallel.
 
-Two-pass design for the walk itself: :func:`walk_counts` gives every segment's exact cell
-count in O(d) (no walking, see :func:`walk_kernels.walk_count`), the caller turns the
-counts into offsets (a prefix sum) and allocates once, then :func:`walk_cells_batch`
-fills each segment's slice. Every segment reads only its own inputs and writes only its own
-outputs, so results are identical for any number of threads.
+Two-pass design for the walk itself: :func:`walk_counts` gives every segment's exact cell count
+in O(d) (no walking, see :func:`sgpgrid.planning._kernels.walk.walk_count`), the caller turns
+the counts into offsets (a prefix sum) and allocates once, then :func:`walk_cells_batch` fills
+each segment's slice. Every segment reads only its own inputs and writes only its own outputs,
+so results are identical for any number of threads.
 
 Each kernel body is compiled twice from the same Python function: ``*_serial`` with the
 serial decorator (``prange`` runs as ``range``; for callers that already run one kernel per
@@ -28,7 +28,7 @@ def _walk_counts(A, B, shape, counts):
     shape : ndarray of int64, shape (d,)
         Grid shape.
     counts : ndarray of int64, shape (m,)
-        Receives :func:`walk_kernels.walk_count` of each segment.
+        Receives :func:`sgpgrid.planning._kernels.walk.walk_count` of each segment.
     """
     for k in numba.prange(A.shape[0]):
         counts[k] = walk_count(A[k], B[k], shape)
@@ -62,13 +62,15 @@ def _walk_cells_batch(A, B, shape, offsets, cells_out):
 
 
 def _segments_in_set(A, B, shape, sorted_cells, out):
-    """:func:`walk_set_kernels.segment_in_set` for every segment, into ``out`` (bool)."""
+    """:func:`~sgpgrid.planning._kernels.cellset.segment_in_set` for every segment, into
+    ``out`` (bool)."""
     for k in numba.prange(A.shape[0]):
         out[k] = segment_in_set(A[k], B[k], shape, sorted_cells)
 
 
 def _segments_cost(A, B, shape, sorted_cells, cell_values, out):
-    """:func:`walk_set_kernels.segment_cost` for every segment, into ``out`` (float64)."""
+    """:func:`~sgpgrid.planning._kernels.cellset.segment_cost` for every segment, into
+    ``out`` (float64)."""
     for k in numba.prange(A.shape[0]):
         out[k] = segment_cost(A[k], B[k], shape, sorted_cells, cell_values)
 

@@ -1,5 +1,10 @@
 """Stage ``clearance``: every cell's distance to the nearest cell outside its component."""
 
-from sgpgrid.stages.clearance.stage import clearance
+from sgpgrid._lazy import attach
 
-__all__ = ["clearance"]
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "clearance": "sgpgrid.stages.clearance.stage",
+    },
+)

@@ -24,55 +24,91 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import zarr
 
 from sgpgrid.stages.clearance._kernels import edt as _k
 from sgpgrid.stages.clearance.edt import transform_axis
+from sgpgrid.stages.registry import StageSpec, register, require_complete
 from sgpgrid.store import keyvalue
 from sgpgrid.store.blocks import read_block, write_block
 from sgpgrid.store.checkpoint import Checkpoint, remove_checkpoint
 from sgpgrid.store.chunking import flat_chunk
-from sgpgrid.store.codecs import label_codec
 from sgpgrid.store.executor import Execution
 from sgpgrid.store.lock import writer_lock
 from sgpgrid.store.occupancy import chunk_counts
 from sgpgrid.store.occupancy import occupied as occupied_chunks_of
 from sgpgrid.store.stage import run_pending, set_stage
 from sgpgrid.store.task import ChunkTask
-from sgpgrid.workspace.workspace import Workspace
+from sgpgrid.workspace.workspace import Workspace, open_workspace
 
 STAGE = "clearance"
 ARRAY = "clearance"
 WORK = "_clearance_work"
 
 
-def clearance(workspace: Workspace, *, workers=None, progress=True, client=None) -> zarr.Array:
-    """Compute (or resume) the clearance of every cell into ``workspace.group["clearance"]``.
+def clearance(workspace, *, workers=None, progress=True, client=None) -> Workspace:
+    """Compute (or resume) the clearance of every cell (stage ``clearance``).
+
+    A cell's clearance is the Euclidean distance, in cell widths, from its node to the
+    nearest node outside its component (docs/model.md section 8); 0 for state-0 cells.
 
     Parameters
     ----------
-    workspace : Workspace
-        An evaluated workspace.
-    workers, progress, client
-        As for :class:`~sgpgrid.workspace.Execution`.
+    workspace : Workspace, str, Path or zarr.abc.store.Store
+        An evaluated workspace, or the location of its store.
+    workers : int, optional
+        Threads (default ``NUMBA_NUM_THREADS``).
+    progress : bool
+        Show a progress bar per pass.
+    client : dask.distributed.Client, optional
+        Run the passes on a Dask cluster (the store must be reachable from its workers).
 
     Returns
     -------
-    zarr.Array
-        float32, grid-shaped: distance in cell widths (0 for state-0 cells).
+    Workspace
+        The workspace; ``.clearance`` holds the float32 distances.
+
+    Raises
+    ------
+    StageMissingError
+        If the workspace's evaluation is not complete.
+
+    Examples
+    --------
+    In the fixed-orientation workspace of the paper's mechanism at n = 11, the deepest cell
+    is sqrt(3) cell widths from the nearest cell outside its component:
+
+    >>> import tempfile
+    >>> from sgpgrid import Grid, Mechanism, clearance, evaluate
+    >>> grid = Grid([-3, -3, 0], [3, 3, 2], 11)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     ws = clearance(evaluate(Mechanism.paper(), grid, f"{tmp}/ws.zarr", progress=False),
+    ...                    progress=False)
+    ...     round(ws.stages["clearance"]["max"] ** 2, 6)
+    3.0
     """
-    workspace.require_complete("evaluate", "run `sgpgrid evaluate` first")
+    if not isinstance(workspace, Workspace):
+        workspace = open_workspace(workspace)
+    run_clearance(workspace, workers=workers, progress=progress, client=client)
+    return workspace
+
+
+def run_clearance(workspace: Workspace, *, workers=None, progress=True, client=None) -> None:
+    """Stage ``clearance`` on a workspace whose evaluation is complete (its registered run
+    function)."""
+    require_complete(workspace, "evaluate", STAGE)
     with writer_lock(workspace.store, client=client):
         if not workspace.stage_complete(STAGE):
             _clearance_passes(workspace, Execution(workers, progress, client))
-    return workspace.group[ARRAY]
+        elif _work_left(workspace):
+            # a run killed between recording completion and cleaning up: finish the cleanup
+            _remove_work(workspace, len(pass_axes(workspace.chunk_grid)))
 
 
 def _clearance_passes(workspace: Workspace, execution: Execution) -> None:
     start = time.perf_counter()
     occupied = occupied_chunks_of(chunk_counts(workspace))
     passes = pass_axes(workspace.chunk_grid)
-    workspace.grid_array(ARRAY, np.float32, codec=label_codec())
+    workspace.grid_array(ARRAY, np.float32)
     for number, axes in enumerate(passes):
         last = number == len(passes) - 1
         task = AxisPass(workspace, axes, number, occupied, last=last)
@@ -91,8 +127,18 @@ def _clearance_passes(workspace: Workspace, execution: Execution) -> None:
             "seconds_last_run": round(time.perf_counter() - start, 3),
         },
     )
+    _remove_work(workspace, len(passes))
+
+
+def _work_left(workspace: Workspace) -> bool:
+    names = (_pass_name(n) for n in range(len(pass_axes(workspace.chunk_grid))))
+    checkpoints = any(f"checkpoint/{name}" in workspace.group for name in names)
+    return checkpoints or bool(keyvalue.list_prefix(workspace.store, WORK))
+
+
+def _remove_work(workspace: Workspace, passes: int) -> None:
     keyvalue.delete_prefix(workspace.store, WORK)
-    for number in range(len(passes)):
+    for number in range(passes):
         remove_checkpoint(workspace.group, _pass_name(number))
 
 
@@ -196,3 +242,18 @@ class AxisPass(ChunkTask):
 
 def _gather(blocks, axis: int) -> np.ndarray:
     return blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=axis)
+
+
+SPEC = register(
+    StageSpec(
+        name=STAGE,
+        run=run_clearance,
+        description="every cell's distance to the nearest cell outside its component",
+        depends=("evaluate",),
+        arrays=(ARRAY,),
+        grid_arrays=(ARRAY,),
+        work=(WORK,),
+        checkpoints=(f"{_pass_name(0)[:-1]}*",),
+        command="sgpgrid clearance STORE",
+    )
+)

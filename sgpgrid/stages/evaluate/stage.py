@@ -1,4 +1,4 @@
-"""Stage 1: evaluate the cell state of every grid node into the store, chunk by chunk."""
+"""Stage ``evaluate``: the cell state of every grid node into the store, chunk by chunk."""
 
 from __future__ import annotations
 
@@ -6,9 +6,11 @@ import time
 
 import numpy as np
 
+from sgpgrid.errors import InputError
 from sgpgrid.model import Mechanism
 from sgpgrid.model.bounds import box_outside_leg_limits
 from sgpgrid.stages.evaluate._kernels.evaluate import evaluate_block
+from sgpgrid.stages.registry import StageSpec, register
 from sgpgrid.store import scratch
 from sgpgrid.store.blocks import write_block
 from sgpgrid.store.chunking import chunk_slices
@@ -131,7 +133,7 @@ class EvaluateChunk(ChunkTask):
 def evaluate(
     mechanism: Mechanism,
     grid: Grid,
-    path,
+    store,
     *,
     chunks=None,
     skip: bool = True,
@@ -140,7 +142,7 @@ def evaluate(
     client=None,
     config: dict | None = None,
 ) -> Workspace:
-    """Evaluate every node's state into a workspace store at ``path`` (stage 1).
+    """Evaluate every node's state into a workspace store (stage ``evaluate``).
 
     Resumable: chunks finished by an earlier, interrupted run of the same definition are
     kept; a store of another definition is refused.
@@ -149,12 +151,14 @@ def evaluate(
     ----------
     mechanism, grid
         What to evaluate.
-    path : str or Path
-        The store directory (created if missing).
+    store : str, Path or zarr.abc.store.Store
+        Where the store lives: a directory, a URL Zarr opens, or a Zarr store (created if
+        missing).
     chunks : tuple of int, optional
         Chunk shape; default :func:`sgpgrid.store.chunking.default_chunks`.
     skip : bool
-        Skip chunks that interval bounds put wholly outside the leg limits.
+        Skip chunks that interval bounds put wholly outside the leg limits (the result is
+        the same either way).
     workers : int, optional
         Threads (default ``NUMBA_NUM_THREADS``).
     progress : bool
@@ -167,12 +171,41 @@ def evaluate(
     Returns
     -------
     Workspace
-        The store; ``.state`` is the int8 array.
+        The store; ``.state`` holds the int8 cell states (docs/model.md section 4).
+
+    Raises
+    ------
+    ConfigMismatchError
+        If ``store`` holds a workspace of another mechanism, grid or chunking.
+
+    Examples
+    --------
+    The fixed-orientation workspace of the paper's mechanism at n = 11 (paper Table 1):
+
+    >>> import tempfile
+    >>> from sgpgrid import Grid, Mechanism, evaluate
+    >>> grid = Grid([-3, -3, 0], [3, 3, 2], 11)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     ws = evaluate(Mechanism.paper(), grid, f"{tmp}/ws.zarr", progress=False)
+    ...     ws.stages["evaluate"]["positive"], ws.stages["evaluate"]["negative"]
+    (38, 0)
     """
-    with writer_lock(as_store(path)[0], client=client):
-        workspace = Workspace.create(path, mechanism, grid, chunks, config=config)
+    if not isinstance(mechanism, Mechanism) or not isinstance(grid, Grid):
+        got = f"{type(mechanism).__name__} and {type(grid).__name__}"
+        raise InputError(f"a workspace needs a Mechanism and a Grid, got {got}")
+    with writer_lock(as_store(store)[0], client=client):
+        workspace = Workspace.create(store, mechanism, grid, chunks, config=config)
+        run_evaluation(workspace, skip=skip, workers=workers, progress=progress, client=client)
+    return workspace
+
+
+def run_evaluation(
+    workspace: Workspace, *, skip: bool = True, workers=None, progress=True, client=None
+) -> None:
+    """Stage ``evaluate`` on an existing workspace store (its registered run function)."""
+    with writer_lock(workspace.store, client=client):
         if workspace.stage_complete(STAGE):
-            return workspace
+            return
         workspace.grid_array("state", np.int8)
         checkpoint = workspace.checkpoint(STAGE, COUNT_FIELDS)
         start = time.perf_counter()
@@ -189,4 +222,28 @@ def evaluate(
             chunks=int(checkpoint.done.size),
             seconds_last_run=round(time.perf_counter() - start, 3),
         )
-    return workspace
+
+
+def _check_counts(index, blocks, counts) -> list[tuple[str, str]]:
+    """The state chunk's cells of each aspect against the evaluation's per-chunk record."""
+    state = blocks["state"]
+    positive = int(np.count_nonzero(state == 1))
+    negative = int(np.count_nonzero(state == -1))
+    recorded = tuple(int(counts.figures(f)[index]) for f in ("positive", "negative"))
+    if (positive, negative) != recorded or positive + negative != np.count_nonzero(state):
+        return [("state", "cell counts differ from the record")]
+    return []
+
+
+SPEC = register(
+    StageSpec(
+        name=STAGE,
+        run=run_evaluation,
+        description="the state of every cell: +1 or -1 (the aspect), 0 outside the leg limits",
+        arrays=("state",),
+        grid_arrays=("state",),
+        checkpoints=(STAGE,),
+        command="sgpgrid evaluate CONFIG",
+        check_chunk=_check_counts,
+    )
+)

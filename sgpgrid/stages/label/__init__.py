@@ -1,5 +1,11 @@
 """Stage ``label``: the face-connected components of a workspace, out of core."""
 
-from sgpgrid.stages.label.stage import label, label_array, label_store, label_workspace
+from sgpgrid._lazy import attach
 
-__all__ = ["label", "label_array", "label_store", "label_workspace"]
+__getattr__, __dir__, __all__ = attach(
+    __name__,
+    {
+        "label": "sgpgrid.stages.label.stage",
+        "label_array": "sgpgrid.stages.label.stage",
+    },
+)

@@ -1,8 +1,9 @@
 """The passes of the out-of-core labeller; :mod:`sgpgrid.stages.label.stage` is the public layer.
 
 The local pass labels every chunk alone and records its statistics and faces
-(:mod:`.label_records`); the merge unions provisional ids across chunk faces and numbers the
-components; the relabel pass (:mod:`.label_relabel`) writes the labels.
+(:mod:`sgpgrid.stages.label.records`); the merge unions provisional ids across chunk faces and
+numbers the components; the relabel pass (:mod:`sgpgrid.stages.label.relabel`) writes the
+labels.
 
 Faces are stored sparse (only nonzero cells): a workspace grid is mostly outside the leg
 limits, so a face record is a small fraction of the face. Local labels are not stored at
@@ -23,7 +24,6 @@ from sgpgrid.errors import StoreError
 from sgpgrid.stages.label._kernels import unionfind as uf
 from sgpgrid.stages.label._kernels.faces import walk_faces
 from sgpgrid.stages.label.records import (
-    _OLD_LOCAL_STAGE,
     LOCAL_STAGE,
     RELABEL_STAGE,
     WORK,
@@ -33,7 +33,7 @@ from sgpgrid.stages.label.records import (
 )
 from sgpgrid.store import scratch
 from sgpgrid.store.blocks import read_block
-from sgpgrid.store.checkpoint import Checkpoint, checkpoint_key, remove_checkpoint
+from sgpgrid.store.checkpoint import Checkpoint, checkpoint_key
 from sgpgrid.store.chunking import all_chunks, flat_chunk
 from sgpgrid.store.chunking import chunk_grid as _chunk_grid
 from sgpgrid.store.executor import Execution
@@ -69,7 +69,8 @@ def _flattened(block: np.ndarray) -> _Chunk:
 
 
 def _label_block(block: np.ndarray, index, labels: np.ndarray | None = None) -> _Chunk:
-    """Local labels of one chunk (:func:`unionfind.label_chunk`), into ``labels`` if given
+    """Local labels of one chunk
+    (:func:`~sgpgrid.stages.label._kernels.unionfind.label_chunk`), into ``labels`` if given
     (zero-filled, one int32 per cell)."""
     return _label_chunk(_flattened(block), index, labels)
 
@@ -164,7 +165,6 @@ def local_pass(group: zarr.Group, state: zarr.Array, execution: Execution, occup
     error instead of a chunk of zeros."""
     if checkpoint_key(group, LOCAL_STAGE) not in group:
         Records(group, state.ndim).clear()
-        remove_checkpoint(group, _OLD_LOCAL_STAGE)
     checkpoint = Checkpoint(group, LOCAL_STAGE, chunk_grid(state))
     run_pending(checkpoint, LocalTask(group, state, occupied), execution, "label: local")
 

@@ -18,7 +18,7 @@ from sgpgrid.stages.label._kernels.projection import project_rows
 from sgpgrid.stages.label._kernels.unionfind import nonempty_rows
 from sgpgrid.store import keyvalue
 from sgpgrid.store.blocks import read_whole
-from sgpgrid.store.codecs import RECORD_CONFIG, record_codec
+from sgpgrid.store.codecs import create_record_array
 
 GROUP = "projection"
 MASKS = ("positive", "negative", "largest_positive", "largest_negative")
@@ -88,17 +88,14 @@ class ChunkProjections:
 def write_projection(group: zarr.Group, masks: np.ndarray, dimension_names=None) -> None:
     """Store the four masks (``(4, nx, ny, nz)``, rows as :data:`MASKS`) as the array
     ``projection`` (uint8; dimensions ``mask`` and the position axes)."""
-    group.create_array(
+    create_record_array(
+        group,
         GROUP,
-        shape=masks.shape,
-        chunks=masks.shape,
-        dtype="uint8",
-        compressors=record_codec(),
-        config=RECORD_CONFIG,
+        np.asarray(masks, np.uint8),
         dimension_names=None if dimension_names is None else ("mask", *dimension_names),
         attributes={"masks": list(MASKS)},
         overwrite=True,
-    )[...] = np.asarray(masks, np.uint8)
+    )
 
 
 def read_projection(group: zarr.Group) -> np.ndarray | None:

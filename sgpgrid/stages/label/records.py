@@ -26,10 +26,7 @@ from sgpgrid.store import keyvalue
 from sgpgrid.store.checkpoint import remove_checkpoint
 
 WORK = "_label_work"
-# Records list face positions on the padded chunk shape (sgpgrid 0.4); a local pass of
-# sgpgrid 0.3 (checkpoint "label_local", positions on the valid region) is not resumed.
-LOCAL_STAGE = "label_local_padded"
-_OLD_LOCAL_STAGE = "label_local"
+LOCAL_STAGE = "label_local_padded"  # face positions on the padded chunk shape
 RELABEL_STAGE = "label_relabel"
 
 
@@ -129,5 +126,5 @@ def _face_index(side: str, axis: int) -> int:
 def remove_work(group: zarr.Group) -> None:
     """Delete the work records and both passes' checkpoints, if present."""
     Records(group, 0).clear()
-    for stage in (LOCAL_STAGE, _OLD_LOCAL_STAGE, RELABEL_STAGE):
+    for stage in (LOCAL_STAGE, RELABEL_STAGE):
         remove_checkpoint(group, stage)

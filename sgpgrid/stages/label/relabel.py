@@ -30,7 +30,7 @@ from sgpgrid.store.blocks import write_block
 from sgpgrid.store.checkpoint import Checkpoint, checkpoint_key, remove_checkpoint
 from sgpgrid.store.chunking import all_chunks, chunk_slices, flat_chunk
 from sgpgrid.store.chunkio import valid_region
-from sgpgrid.store.codecs import RECORD_CONFIG, label_codec
+from sgpgrid.store.codecs import create_grid_array
 from sgpgrid.store.executor import Execution
 from sgpgrid.store.stage import run_pending
 
@@ -42,7 +42,8 @@ def label_dtype(components: int) -> np.dtype:
 
 class RelabelTask:
     """Write one chunk of ``labels``: local labels (recomputed) through the final ids; with
-    ``projections``, also record the chunk's position masks (:mod:`.positions`)."""
+    ``projections``, also record the chunk's position masks
+    (:mod:`sgpgrid.stages.label.projection`)."""
 
     def __init__(self, state, labels, resolved: Resolved, grid, projections=None):
         self.state = state
@@ -133,15 +134,13 @@ def relabel_pass(
     if not resuming:
         remove_checkpoint(group, RELABEL_STAGE)
         projections.clear()
-        labels = group.create_array(
+        labels = create_grid_array(
+            group,
             "labels",
             shape=state.shape,
             chunks=state.chunks,
             dtype=dtype,
-            fill_value=0,
-            compressors=label_codec(),
             dimension_names=state.metadata.dimension_names,
-            config=RECORD_CONFIG,  # only chunks with labels are written: no all-zero scan
             overwrite=True,
         )
     grid = chunk_grid(state)

@@ -16,7 +16,7 @@ The algorithm is dask-image's without re-labelling blocks per face pair: label e
 alone with union-find, store its boundary hyperplanes, union provisional ids across chunk
 faces in one global table, then relabel every chunk through a lookup table. Memory is a
 few chunks plus one int64 per local component and its statistics row. The two chunk
-passes are resumable; see :mod:`sgpgrid.stages.label.passes` for the work layout.
+passes are resumable; see :mod:`sgpgrid.stages.label.records` for the work layout.
 """
 
 from __future__ import annotations
@@ -29,9 +29,10 @@ import zarr
 from sgpgrid.errors import GridError, StoreError
 from sgpgrid.stages.label import passes
 from sgpgrid.stages.label._kernels import unionfind as uf
-from sgpgrid.stages.label.projection import POSITION_AXES, remove_projection
+from sgpgrid.stages.label.projection import GROUP, POSITION_AXES, remove_projection
 from sgpgrid.stages.label.relabel import relabel_pass
-from sgpgrid.store.codecs import label_codec
+from sgpgrid.stages.registry import StageSpec, register, require_complete
+from sgpgrid.store.codecs import create_grid_array
 from sgpgrid.store.executor import Execution
 from sgpgrid.store.lock import writer_lock
 from sgpgrid.store.occupancy import occupied_chunks
@@ -41,7 +42,7 @@ from sgpgrid.workspace.workspace import Workspace, open_workspace
 
 STAGE = "label"
 
-__all__ = ["label", "label_array", "label_store", "label_workspace"]
+__all__ = ["label", "label_array"]
 
 
 def table_from_rows(rows: np.ndarray, shape: tuple[int, ...]) -> ComponentTable:
@@ -73,7 +74,7 @@ def _open_state(group: zarr.Group, state_name: str) -> zarr.Array:
     return state
 
 
-def label_store(
+def label_group(
     group: zarr.Group,
     *,
     state_name: str = "state",
@@ -83,11 +84,12 @@ def label_store(
     client=None,
     project: bool = False,
 ) -> ComponentTable:
-    """Label the face-connected components of ``group[state_name]`` in place.
+    """Label the face-connected components of ``group[state_name]`` in place (internal:
+    :func:`label` on a workspace, :func:`label_array` on an in-memory grid).
 
     Writes ``group["labels"]`` and the ``group["components/..."]`` table, and sets
     ``group.attrs["stages"]["label"] = {"complete": True, "components": N}``. A run that
-    was killed resumes where it stopped, with an identical result. On a store whose
+    was killed resumes where it stopped, with an identical result. On a group whose
     labelling is already complete this only reads the table back.
 
     Parameters
@@ -96,16 +98,13 @@ def label_store(
         The Zarr group holding the state array; results are written into it.
     state_name
         Name of the int8 state array (+1 / -1 / 0).
-    workers
-        Threads for the chunk passes; defaults to ``NUMBA_NUM_THREADS``.
-    progress
-        Show progress bars.
+    workers, progress, client
+        Threads (default ``NUMBA_NUM_THREADS``), progress bars, and a
+        ``dask.distributed.Client`` to run the chunk passes on (the store must then be
+        reachable from its workers).
     overwrite
         Discard a finished or partial labelling and start again. Needed whenever the
         state array was rewritten after a labelling run started.
-    client
-        A ``dask.distributed.Client`` to run the chunk passes on (the store must then be
-        reachable from its workers).
     project
         Also record the projection onto the first three axes (position space) while the
         labels are written (:mod:`sgpgrid.stages.label.projection`); for workspace grids.
@@ -167,27 +166,23 @@ def _label_locked(
     return table
 
 
-def label_workspace(workspace, **options) -> ComponentTable:
-    """Stage ``label`` of a :class:`~sgpgrid.workspace.workspace.Workspace`: :func:`label_store`.
-
-    Parameters
-    ----------
-    workspace
-        An open workspace whose ``evaluate`` stage is complete.
-    **options
-        ``workers``, ``progress``, ``overwrite``, ``client`` as for :func:`label_store`.
-
-    Returns
-    -------
-    ComponentTable
-        The components, sorted by id.
-    """
-    workspace.require_complete("evaluate", "run `sgpgrid evaluate` first")
+def run_label(
+    workspace: Workspace, *, overwrite: bool = False, workers=None, progress=True, client=None
+) -> None:
+    """Stage ``label`` on a workspace whose evaluation is complete (its registered run
+    function)."""
+    require_complete(workspace, "evaluate", STAGE)
     # a 6-D workspace records its projection onto position space; a 3-D one (a fixed
     # orientation) is its own projection, and four masks of its size would be waste
-    state = workspace.group.get("state")
-    options.setdefault("project", getattr(state, "ndim", 0) > POSITION_AXES)
-    return label_store(workspace.group, **options)
+    project = workspace.grid.ndim > POSITION_AXES
+    label_group(
+        workspace.group,
+        workers=workers,
+        progress=progress,
+        overwrite=overwrite,
+        client=client,
+        project=project,
+    )
 
 
 def label_array(
@@ -219,33 +214,96 @@ def label_array(
     if isinstance(chunks, int):
         chunks = (chunks,) * state.ndim
     group = zarr.open_group(zarr.storage.MemoryStore(), mode="w")
-    group.create_array(
-        "state",
-        shape=state.shape,
-        chunks=tuple(chunks),
-        dtype="int8",
-        fill_value=0,
-        compressors=label_codec(),
-    )[...] = state
-    table = label_store(group, workers=workers, progress=False)
+    create_grid_array(group, "state", shape=state.shape, chunks=chunks, dtype=np.int8)[...] = state
+    table = label_group(group, workers=workers, progress=False)
     return np.asarray(group["labels"][...]), table
 
 
-def label(workspace, **options) -> ComponentTable:
+def label(
+    workspace, *, overwrite: bool = False, workers=None, progress=True, client=None
+) -> Workspace:
     """Label the face-connected components of a workspace (stage ``label``).
+
+    A component is a maximal set of cells of one aspect connected through faces; ids are
+    numbered by decreasing cell count (docs/model.md section 6). Resumable: a killed run
+    resumes where it stopped, with an identical result; a complete labelling is kept.
 
     Parameters
     ----------
-    workspace : Workspace, str or Path
+    workspace : Workspace, str, Path or zarr.abc.store.Store
         An evaluated workspace, or the location of its store.
-    **options
-        ``workers``, ``progress``, ``overwrite``, ``client`` as for :func:`label_store`.
+    overwrite : bool
+        Discard a finished or partial labelling and start again.
+    workers : int, optional
+        Threads (default ``NUMBA_NUM_THREADS``).
+    progress : bool
+        Show progress bars.
+    client : dask.distributed.Client, optional
+        Run the chunk passes on a Dask cluster (the store must be reachable from its
+        workers).
 
     Returns
     -------
-    ComponentTable
-        The components, sorted by id (id 1 is the largest).
+    Workspace
+        The workspace; ``.labels`` holds the ids, ``.components`` the component table.
+
+    Raises
+    ------
+    StageMissingError
+        If the workspace's evaluation is not complete.
+
+    Examples
+    --------
+    The fixed-orientation workspace of the paper's mechanism at n = 11: the largest of its
+    5 components holds 33 of its 38 cells (paper Table 1).
+
+    >>> import tempfile
+    >>> from sgpgrid import Grid, Mechanism, evaluate, label
+    >>> grid = Grid([-3, -3, 0], [3, 3, 2], 11)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     ws = label(evaluate(Mechanism.paper(), grid, f"{tmp}/ws.zarr", progress=False),
+    ...                progress=False)
+    ...     len(ws.components), int(ws.components.cells[0])
+    (5, 33)
     """
     if not isinstance(workspace, Workspace):
         workspace = open_workspace(workspace)
-    return label_workspace(workspace, **options)
+    run_label(workspace, overwrite=overwrite, workers=workers, progress=progress, client=client)
+    return workspace
+
+
+def _check_table(workspace: Workspace) -> list[tuple[str, str]]:
+    """The component table against the stage record and the evaluated cells, and the
+    projection the record says was written with the labels (a 6-D workspace)."""
+    problems = []
+    if workspace.stages[STAGE].get("projection") and GROUP not in workspace.group:
+        problems.append((GROUP, "missing"))
+    try:
+        table = ComponentTable.load(workspace.group)
+    except StoreError as exc:  # damaged, or missing (reported as such by verify too)
+        reason = str(exc).split("; `sgpgrid verify")[0].split(": ", 1)[-1][:160]
+        return [*problems, (TABLE, reason)]
+    record = workspace.stages.get("evaluate", {})
+    expected = (record.get("positive", 0) or 0) + (record.get("negative", 0) or 0)
+    if len(table) != workspace.stages[STAGE].get("components"):
+        problems.append((TABLE, "the table's length differs from the stage record"))
+    elif int(table.cells.sum()) != expected:
+        problems.append((TABLE, "the components' cells do not add up to the evaluated cells"))
+    return problems
+
+
+SPEC = register(
+    StageSpec(
+        name=STAGE,
+        run=run_label,
+        description="the face-connected components of each aspect, largest first",
+        depends=("evaluate",),
+        arrays=("labels", TABLE),
+        optional_arrays=(GROUP,),
+        grid_arrays=("labels",),
+        work=(passes.WORK,),
+        checkpoints=(passes.LOCAL_STAGE, passes.RELABEL_STAGE),
+        command="sgpgrid label STORE",
+        check_store=_check_table,
+    )
+)

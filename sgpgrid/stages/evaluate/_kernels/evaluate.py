@@ -10,9 +10,10 @@ Output-sensitive along z: at each ``(x, y)`` the nodes where all six legs can li
 limits are the intersection of six spherical shells cut by the line, i.e. the outer window
 where every leg can be shorter than ``leg_max`` minus, per leg, the *hole* where it is
 certainly shorter than ``leg_min``. Both are computed exactly per row and shrunk inwards by a
-margin and one node, so that no node that passes the exact test :func:`legs_inside` is ever
-skipped: the states are bit-identical to the plain kernel's (:mod:`evaluate_plain`), only the
-nodes tested change. On Table 2's grid most tested nodes of the plain kernel fell in holes.
+margin and one node, so that no node that passes the exact test
+:func:`~sgpgrid.model._kernels.kinematics.legs_inside` is ever skipped: the states are
+bit-identical to the plain kernel's (``tests/reference_evaluate.py``), only the nodes tested
+change. On Table 2's grid most tested nodes of the plain kernel fell in holes.
 The kernel also counts the positive and negative states it writes, so the caller need not
 scan the chunk again.
 """

@@ -1,12 +1,12 @@
 """The nonzero cells of a chunk's boundary hyperplanes, from its nonempty rows only.
 
 A chunk is walked row by row along its last axis (only the rows
-:func:`unionfind.nonempty_rows` lists). A row lies on the lower (upper) face of axis
-``a < d - 1`` when its coordinate there is 0 (the last one); on the last axis's faces every
-row has one cell, its first (last).
+:func:`~sgpgrid.stages.label._kernels.unionfind.nonempty_rows` lists). A row lies on the
+lower (upper) face of axis ``a < d - 1`` when its coordinate there is 0 (the last one); on
+the last axis's faces every row has one cell, its first (last).
 A cell's position on the face of axis ``a`` is its C-order index over the other axes, so a
 walk in chunk C order lists every face's cells in ascending order, as the merge-join of
-:func:`unionfind.union_sparse_faces` needs.
+:func:`~sgpgrid.stages.label._kernels.unionfind.union_sparse_faces` needs.
 """
 
 from __future__ import annotations
@@ -41,11 +41,11 @@ def walk_faces(state, labels, shape, rows, wanted, offsets, cells, signed, fill)
     state : int8[:]
         The chunk, flattened in C order.
     labels : int32[:]
-        Its local labels (:func:`unionfind.label_chunk`).
+        Its local labels (:func:`~sgpgrid.stages.label._kernels.unionfind.label_chunk`).
     shape : int64[:]
         The chunk's shape (``d`` axes).
     rows : int64[:]
-        :func:`unionfind.nonempty_rows` of ``state``.
+        :func:`~sgpgrid.stages.label._kernels.unionfind.nonempty_rows` of ``state``.
     wanted : bool[:]
         ``2 d`` flags, face ``2 a`` the lower and ``2 a + 1`` the upper face of axis ``a``.
     offsets : int64[:]

@@ -1,4 +1,4 @@
-"""Union-find kernels of the out-of-core labeller (:mod:`sgpgrid.label`).
+"""Union-find kernels of the out-of-core labeller (:mod:`sgpgrid.stages.label`).
 
 Every kernel works on flattened C-order arrays with precomputed strides, so one compiled
 function serves grids of any number of dimensions; the multi-index of the current cell is

@@ -1,4 +1,4 @@
-"""Tests of the exact clearance transform (run: pytest -q /work/scratch/edt)."""
+"""The exact clearance transform (:mod:`sgpgrid.stages.clearance.edt`) against scipy."""
 
 from __future__ import annotations
 

@@ -1,0 +1,196 @@
+"""The commands of ``sgpgrid`` (:mod:`sgpgrid.app.cli` parses them): each loads its input,
+checks it, then repairs damage and writes, and prints what it did.
+
+A command's whole input (its config, its options, its poses) is read and checked before
+anything is written: no store, lock file or repair for input that is refused.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from contextlib import contextmanager
+from dataclasses import replace
+from pathlib import Path
+
+from sgpgrid.errors import SgpgridError
+
+# what the stage commands print on success: "evaluated STORE: ..."
+_DONE = {"evaluate": "evaluated", "label": "labelled", "clearance": "clearance computed for"}
+
+
+def dispatch(args) -> int:
+    """Run the parsed command ``args``; its exit status."""
+    handlers = {
+        "run": _run,
+        "evaluate": _stage,
+        "label": _stage,
+        "clearance": _stage,
+        "plan": _plan,
+        "assembly": _assembly,
+        "info": _info,
+        "verify": _verify,
+    }
+    return handlers[args.command](args)
+
+
+def _execution(args) -> dict:
+    return {"workers": args.workers, "progress": not args.quiet, "client": _client(args.dask)}
+
+
+def _client(address):
+    if address is None:
+        return None
+    from distributed import Client
+
+    try:
+        return Client() if address == "local" else Client(address, timeout="10s")
+    except OSError as exc:
+        raise SgpgridError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+
+
+@contextmanager
+def _writing(args, store: Path):
+    """The context of a writing command: wait ``--wait`` seconds for another writer, and
+    mark damage found in an existing store for recomputation first."""
+    from sgpgrid.app import runner
+    from sgpgrid.store.lock import waiting
+
+    with waiting(args.wait):  # every stage's writer lock waits this long
+        runner.repair_damage(store, log=lambda line: print(f"sgpgrid: {line}", file=sys.stderr))
+        yield
+
+
+def _run(args) -> int:
+    from sgpgrid.app import runner
+    from sgpgrid.app.config import load_config
+    from sgpgrid.app.summaries import assembly_summary, plan_summary
+
+    config = load_config(args.config)
+    execution = _execution(args)
+    with _writing(args, config.store_path):
+        result = runner.run_config(config, **execution)
+    for stage, output in result.outputs.items():
+        if stage == "plan":
+            print(plan_summary(output.plan, output.files, title=config.name))
+        elif stage == "assembly":
+            print(assembly_summary(output.plan, output.modes, output.files, title=config.name))
+    print(f"results of {config.name!r} in {config.output}:")
+    for path in result.files:
+        print(f"  {path}")
+    return 0
+
+
+def _stage(args) -> int:
+    """``sgpgrid evaluate|label|clearance CONFIG|STORE``."""
+    from sgpgrid.app import runner
+    from sgpgrid.app.config import load_config
+    from sgpgrid.app.info import figures_text
+
+    options = {"skip": not args.no_skip} if args.command == "evaluate" else {}
+    if args.target.is_dir():
+        store, config = args.target, None
+    else:
+        config = load_config(args.target)
+        store = config.store_path
+    execution = _execution(args)
+    with _writing(args, store):
+        if config is None:
+            workspace = runner.stage_store(store, args.command, **execution, **options)
+        else:
+            workspace = runner.stage_config(config, args.command, **execution, **options)
+    record = workspace.stages.get(args.command, {})
+    figures = {k: v for k, v in record.items() if k not in ("complete", "seconds_last_run")}
+    print(f"{_DONE[args.command]} {workspace.location}: {figures_text(figures) or 'complete'}")
+    return 0
+
+
+def _plan(args) -> int:
+    """``sgpgrid plan``: the config's query, overridden by the command line."""
+    from sgpgrid.app import runner
+    from sgpgrid.app.config import PlanConfig, load_config
+    from sgpgrid.app.summaries import plan_summary
+
+    config = load_config(args.config)
+    changes = _poses(args, ("start", "goal"))
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.time_limit is not None:
+        if not args.time_limit >= 0:
+            raise SgpgridError(f"--time-limit must be >= 0 seconds, got {args.time_limit}")
+        changes["time_limit"] = args.time_limit
+    if args.objective is not None:
+        changes["objective"] = args.objective
+    config = replace(config, plan=replace(config.plan or PlanConfig(), **changes))
+    runner.plan_request(config)  # the poses checked before anything is written
+    execution = _execution(args)
+    with _writing(args, config.store_path):
+        output = runner.plan_config(config, **execution)
+    print(plan_summary(output.plan, output.files, title=config.name))
+    return 0
+
+
+def _assembly(args) -> int:
+    """``sgpgrid assembly``: the config's (or the command line's) assembly-mode change."""
+    from sgpgrid.app import runner
+    from sgpgrid.app.config import load_config
+    from sgpgrid.app.summaries import assembly_summary
+
+    config = load_config(args.config)
+    poses = _poses(args, ("pose", "target"))
+    runner.assembly_request(config, **poses)  # checked before anything is written
+    execution = _execution(args)
+    with _writing(args, config.store_path):
+        output = runner.assembly_config(config, **execution, **poses)
+    print(assembly_summary(output.plan, output.modes, output.files, title=config.name))
+    return 0
+
+
+def _poses(args, names) -> dict:
+    """The poses given on the command line (degrees), in radians, by option name."""
+    from sgpgrid.app.config import pose_from_degrees
+
+    return {
+        name: pose_from_degrees(list(value), f"--{name}", "command line")
+        for name in names
+        if (value := getattr(args, name)) is not None
+    }
+
+
+def _info(args) -> int:
+    """``sgpgrid info STORE [--json]``: nothing is written."""
+    from sgpgrid.app.info import info_record, info_text
+    from sgpgrid.workspace import open_workspace
+
+    record = info_record(open_workspace(args.store))
+    if args.json:
+        print(json.dumps(record, indent=2, default=_json_default))
+    else:
+        print(info_text(record))
+    return 0
+
+
+def _json_default(value):
+    """numpy scalars and paths in a record, as JSON numbers and strings."""
+    if hasattr(value, "item"):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON: {type(value).__name__}")
+
+
+def _verify(args) -> int:
+    """``sgpgrid verify``: exit 0 if intact, 1 if damaged (after repairing, with --repair)."""
+    from sgpgrid.stages.verify import repair, verify
+    from sgpgrid.workspace import open_workspace
+
+    workspace = open_workspace(args.store)
+    found = verify(
+        workspace, checksums=not args.quick, workers=args.workers, progress=not args.quiet
+    )
+    print(found.report())
+    if args.repair and not found.intact:
+        for line in repair(workspace, found.damage):
+            print(f"  repaired: {line}")
+        print("run the store's config again (`sgpgrid run CONFIG`) to recompute")
+    return 0 if found.intact else 1

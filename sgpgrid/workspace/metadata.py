@@ -1,0 +1,80 @@
+"""What a workspace store's metadata must be: its store format, its definition's chunks,
+and each grid array's shape, chunks, data type and fill value."""
+
+from __future__ import annotations
+
+import math
+import operator
+
+import numpy as np
+import zarr
+
+from sgpgrid._version import __version__
+from sgpgrid.errors import StoreError
+from sgpgrid.store.chunking import default_chunks
+from sgpgrid.workspace.grid import Grid
+
+# The grid arrays read through the accessors: the stage that writes each, and its data types.
+GRID_ARRAYS = {
+    "state": ("evaluate", ("int8",)),
+    "labels": ("label", ("int32", "int64")),
+    "clearance": ("clearance", ("float32",)),
+}
+
+
+def check_format(location: str, meta: dict, current: int) -> None:
+    """Refuse a store whose format is not ``current``, in one line that says what to do."""
+    found = meta.get("format")
+    if found == current:
+        return
+    version = meta.get("version", "an unknown version")
+    if isinstance(found, int) and not isinstance(found, bool) and found > current:
+        raise StoreError(
+            f"{location} is an sgpgrid store of format {found}, written by sgpgrid {version}; "
+            f"this sgpgrid {__version__} reads format {current}: upgrade sgpgrid to read it"
+        )
+    what = "no store format" if found is None else f"store format {found!r}"
+    raise StoreError(
+        f"{location} is an older sgpgrid store ({what}, written by sgpgrid {version}); this "
+        f"sgpgrid {__version__} reads format {current} only: rebuild it with `sgpgrid run "
+        "<config>` into a new directory, or delete it and run again"
+    )
+
+
+def grid_metadata_problem(array: zarr.Array, shape, chunks, dtypes) -> str | None:
+    """What is wrong with a grid array's shape, chunks, data type or fill value, if anything."""
+    if tuple(array.shape) != tuple(shape) or tuple(array.chunks) != tuple(chunks):
+        return (
+            f"shape {tuple(array.shape)} and chunks {tuple(array.chunks)} differ from the "
+            f"workspace's {tuple(shape)} and {tuple(chunks)}"
+        )
+    if str(np.dtype(array.dtype)) not in dtypes:
+        return f"data type {array.dtype} is not {' or '.join(dtypes)}"
+    if array.fill_value != 0:
+        return f"fill value {array.fill_value} is not 0"
+    return None
+
+
+def check_chunks(chunks, grid: Grid) -> list[int]:
+    """The chunk shape of a workspace of ``grid``: ``chunks`` (default
+    :func:`~sgpgrid.store.chunking.default_chunks`) capped at the grid's shape."""
+    try:
+        chunks = tuple(operator.index(c) for c in (chunks or default_chunks(grid.shape)))
+    except TypeError:
+        raise StoreError(f"chunks must be {grid.ndim} integers, got {chunks!r}") from None
+    if len(chunks) != grid.ndim or any(c < 1 for c in chunks):
+        raise StoreError(f"chunks {chunks} do not fit a {grid.ndim}-axis grid")
+    chunks = tuple(min(c, n) for c, n in zip(chunks, grid.shape, strict=True))
+    if math.prod(chunks) >= 2**31:
+        # local labels and the in-chunk union-find forest are int32
+        raise StoreError(f"chunks {chunks} hold {math.prod(chunks)} cells; at most 2^31 - 1")
+    return list(chunks)
+
+
+def mismatch_message(location: str, existing: dict, wanted: dict) -> str:
+    """Why a store of another definition is refused, and what to do instead."""
+    differ = [k for k in ("mechanism", "grid", "chunks") if existing.get(k) != wanted.get(k)]
+    return (
+        f"{location} holds a workspace of another configuration (its {', '.join(differ)} "
+        f"differ); use another output directory or delete the store"
+    )
