@@ -16,26 +16,29 @@ from typing import Any
 
 import yaml
 
-from sgpgrid import paper
+from sgpgrid.app.config_sections import (
+    ConfigErrors,
+    check_degrees,
+    chunks_section,
+    grid_section,
+    mechanism_section,
+    number,
+    vector,
+)
 from sgpgrid.app.yaml_loader import Refused, parse_yaml, yaml_message
-from sgpgrid.errors import ConfigError, GridError, MechanismError
+from sgpgrid.errors import ConfigError
 from sgpgrid.model import Mechanism
 from sgpgrid.planning.objective import OBJECTIVES
 from sgpgrid.workspace import AXES, Grid
-from sgpgrid.workspace.grid import cell_count_problem, short_repr
+from sgpgrid.workspace.grid import short_repr
 
-PRESETS = {"paper33": Mechanism.paper}
 # the stages of a run besides the store's own (those come from the stage registry), and the
 # stages each needs earlier in the list when both are listed
 REPORT_STAGES = {"volume": ("label",), "figures": ("evaluate",), "plan": (), "assembly": ()}
 DEFAULT_STAGES = ("evaluate", "label", "volume", "figures")  # `stages` omitted
-MAX_NODES = 100_000  # per axis; far beyond any grid that fits a disk, and safe from overflow
 _TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages", "plan", "assembly"}
 _ASSEMBLY_KEYS = {"pose", "target", "seed", "time_limit", "objective"}
 _PLAN_KEYS = {"start", "goal", "seed", "time_limit", "objective", "clearance_weight"}
-_MECH_KEYS = {"preset", "base", "platform", "leg_limits", "name"}
-_GRID_KEYS = set(AXES) | {"n", "orientation"}
-ANGLE_LIMITS = {"alpha": 180, "beta": 90, "gamma": 180}  # degrees: one turn, beta half of one
 MAX_NAME = 200  # characters of `name`, a directory name under results/
 # absolute outputs refused: writing a store there would litter (or, as root, damage) the system
 _SYSTEM_ROOTS = {"/", "/etc", "/usr", "/bin", "/sbin", "/proc", "/sys", "/dev", "/boot", "/var"}
@@ -209,14 +212,14 @@ def config_from_dict(data: Any, *, source: str = "<api>") -> Config:
         mechanisms, names that are not plain file names, outputs outside the working
         directory or at a system directory.
     """
-    err = _Errors(source)
+    err = ConfigErrors(source)
     if not isinstance(data, dict):
         raise err("", f"the config must be a mapping, got {type(data).__name__}")
     err.unknown_keys("", data, _TOP_KEYS)
     name = _name(data, err)
-    mechanism = _mechanism(data.get("mechanism", {"preset": "paper33"}), err)
-    grid = _grid(data.get("grid"), err)
-    chunks = _chunks(data.get("chunks", "auto"), grid, err)
+    mechanism = mechanism_section(data.get("mechanism", {"preset": "paper33"}), err)
+    grid = grid_section(data.get("grid"), err)
+    chunks = chunks_section(data.get("chunks", "auto"), grid, err)
     output_path = _output(data.get("output", f"results/{name}"), err)
     plan = _plan(data["plan"], err) if "plan" in data else None
     assembly = _assembly(data["assembly"], err) if "assembly" in data else None
@@ -235,14 +238,14 @@ def pose_from_degrees(value, key: str, source: str = "<api>") -> tuple[float, ..
         Unless ``value`` is 6 finite numbers with alpha and gamma within +-180 degrees and
         beta within +-90.
     """
-    err = _Errors(source)
-    x = _vector(value, 6, key, err)
+    err = ConfigErrors(source)
+    x = vector(value, 6, key, err)
     for i, axis in enumerate(AXES[3:], start=3):
-        _check_degrees(x[i], axis, f"{key}[{i}]", err)
+        check_degrees(x[i], axis, f"{key}[{i}]", err)
     return tuple(x[:3]) + tuple(math.radians(a) for a in x[3:])
 
 
-def _name(data: dict, err: _Errors) -> str:
+def _name(data: dict, err: ConfigErrors) -> str:
     """``name``, or the file's stem: a plain file name, since it names the output directory."""
     given = "name" in data
     name = data["name"] if given else (Path(err.source).stem if err.source != "<api>" else "run")
@@ -259,7 +262,7 @@ def _name(data: dict, err: _Errors) -> str:
     return name
 
 
-def _output(output, err: _Errors) -> Path:
+def _output(output, err: ConfigErrors) -> Path:
     """The output directory: relative ones stay under the working directory (no '..')."""
     if not isinstance(output, str) or not output:
         raise err("output", f"must be a directory path (a string), got {short_repr(output)}")
@@ -302,7 +305,7 @@ def stage_needs() -> dict[str, tuple[str, ...]]:
     return {**{s.name: s.depends for s in registry.specs()}, **REPORT_STAGES}
 
 
-def _stages(data: dict, plan, assembly, err: _Errors) -> list[str]:
+def _stages(data: dict, plan, assembly, err: ConfigErrors) -> list[str]:
     default = [*DEFAULT_STAGES, *(["plan"] if plan else []), *(["assembly"] if assembly else [])]
     stages = data.get("stages", default)
     needs = stage_needs()
@@ -323,7 +326,7 @@ def _stages(data: dict, plan, assembly, err: _Errors) -> list[str]:
     return stages
 
 
-def _assembly(data, err: _Errors) -> AssemblyConfig:
+def _assembly(data, err: ConfigErrors) -> AssemblyConfig:
     if not isinstance(data, dict):
         raise err("assembly", "must be a mapping with a pose (angles in degrees)")
     err.unknown_keys("assembly", data, _ASSEMBLY_KEYS)
@@ -338,7 +341,7 @@ def _assembly(data, err: _Errors) -> AssemblyConfig:
     )
 
 
-def _plan(data, err: _Errors) -> PlanConfig:
+def _plan(data, err: ConfigErrors) -> PlanConfig:
     if not isinstance(data, dict):
         raise err("plan", "must be a mapping with start and goal (angles in degrees)")
     err.unknown_keys("plan", data, _PLAN_KEYS)
@@ -349,7 +352,7 @@ def _plan(data, err: _Errors) -> PlanConfig:
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise err("plan.seed", f"must be a non-negative integer, got {short_repr(seed)}")
-    time_limit = _number(data.get("time_limit", 1.0), "plan.time_limit", err)
+    time_limit = number(data.get("time_limit", 1.0), "plan.time_limit", err)
     if time_limit < 0:
         raise err("plan.time_limit", f"must be >= 0 seconds, got {time_limit}")
     objective = data.get("objective", "clearance")
@@ -357,174 +360,7 @@ def _plan(data, err: _Errors) -> PlanConfig:
         raise err(
             "plan.objective", f"must be one of {list(OBJECTIVES)}, got {short_repr(objective)}"
         )
-    weight = _number(data.get("clearance_weight", 2.0), "plan.clearance_weight", err)
+    weight = number(data.get("clearance_weight", 2.0), "plan.clearance_weight", err)
     if weight < 0:
         raise err("plan.clearance_weight", f"must be >= 0, got {weight}")
     return PlanConfig(poses.get("start"), poses.get("goal"), seed, time_limit, objective, weight)
-
-
-class _Errors:
-    """Makes the one-line ConfigErrors of one source: 'source: key: message'."""
-
-    def __init__(self, source: str):
-        self.source = source
-
-    def __call__(self, key: str, message: str) -> ConfigError:
-        where = f"{self.source}: {key}" if key else self.source
-        return ConfigError(f"{where}: {message}")
-
-    def unknown_keys(self, key: str, mapping: dict, allowed: set[str]) -> None:
-        for k in mapping:
-            if k not in allowed:
-                prefix = f"{key}." if key else ""
-                shown = k if isinstance(k, str) and k.isidentifier() else short_repr(k, 40)
-                raise self(f"{prefix}{shown}", f"unknown key; allowed here: {sorted(allowed)}")
-
-
-def _number(value, key: str, err: _Errors) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise err(key, f"must be a finite number, got {short_repr(value)}")
-    try:
-        number = float(value)
-    except OverflowError:  # an integer beyond the float range
-        number = math.inf
-    if not math.isfinite(number):
-        raise err(key, f"must be a finite number, got {short_repr(value)}")
-    return number
-
-
-def _vector(value, length: int, key: str, err: _Errors) -> list[float]:
-    if not isinstance(value, list | tuple) or len(value) != length:
-        raise err(key, f"must be a list of {length} numbers, got {short_repr(value)}")
-    return [_number(v, f"{key}[{i}]", err) for i, v in enumerate(value)]
-
-
-def _check_degrees(value: float, axis: str, key: str, err: _Errors) -> None:
-    """Alpha and gamma within one turn, beta within half a turn: wider counts poses twice."""
-    limit = ANGLE_LIMITS[axis]
-    if abs(value) > limit:
-        raise err(key, f"{axis} must lie within [-{limit}, {limit}] degrees, got {value:g}")
-
-
-def _mechanism(data, err: _Errors) -> Mechanism:
-    if not isinstance(data, dict):
-        raise err("mechanism", "must be a mapping with 'preset' or 'base' and 'platform'")
-    err.unknown_keys("mechanism", data, _MECH_KEYS)
-    limits = data.get("leg_limits", list(paper.LEG_LIMITS))
-    leg_min, leg_max = _vector(limits, 2, "mechanism.leg_limits", err)
-    if not 0 < leg_min < leg_max:
-        raise err(
-            "mechanism.leg_limits", f"need 0 < leg_min < leg_max, got [{leg_min:g}, {leg_max:g}]"
-        )
-    if "preset" in data:
-        if "base" in data or "platform" in data:
-            raise err("mechanism", "give either 'preset' or 'base' and 'platform', not both")
-        preset = data["preset"]
-        if not isinstance(preset, str) or preset not in PRESETS:
-            raise err(
-                "mechanism.preset",
-                f"unknown preset {short_repr(preset)}; choose from {list(PRESETS)}",
-            )
-        m = PRESETS[preset]()
-        anchors, name = {"base": m.base, "platform": m.platform}, preset
-    else:
-        anchors, name = _anchor_rows(data, err), data.get("name", "custom")
-        if not isinstance(name, str):
-            raise err("mechanism.name", f"must be a string, got {short_repr(name)}")
-    try:
-        return Mechanism(anchors["base"], anchors["platform"], leg_min, leg_max, name=name)
-    except MechanismError as exc:  # degenerate geometry: the message says which legs or body
-        raise err("mechanism", str(exc)) from None
-
-
-def _anchor_rows(data: dict, err: _Errors) -> dict[str, list[list[float]]]:
-    if "base" not in data or "platform" not in data:
-        raise err("mechanism", "needs 'preset', or both 'base' and 'platform' (6 points each)")
-    anchors = {}
-    for part in ("base", "platform"):
-        rows = data[part]
-        if not isinstance(rows, list) or len(rows) != 6:
-            raise err(f"mechanism.{part}", "must be a list of 6 points [x, y, z], one per leg")
-        anchors[part] = [_vector(r, 3, f"mechanism.{part}[{i}]", err) for i, r in enumerate(rows)]
-    return anchors
-
-
-def _grid(data, err: _Errors) -> Grid:
-    if not isinstance(data, dict):
-        raise err("grid", "must be a mapping with x, y, z (and alpha, beta, gamma) and n")
-    err.unknown_keys("grid", data, _GRID_KEYS)
-    angles = [a for a in AXES[3:] if a in data]
-    if angles and len(angles) != 3:
-        raise err("grid", "give all three of alpha, beta, gamma, or none (fixed orientation)")
-    axes = AXES if angles else AXES[:3]
-    lower, upper = _grid_bounds(data, axes, err)
-    counts = _grid_counts(data, len(axes), err)
-    orientation = (0.0, 0.0, 0.0)
-    if "orientation" in data:
-        if angles:
-            raise err("grid.orientation", "only for a fixed-orientation (x, y, z) grid")
-        degrees = _vector(data["orientation"], 3, "grid.orientation", err)
-        for i, (axis, value) in enumerate(zip(AXES[3:], degrees, strict=True)):
-            _check_degrees(value, axis, f"grid.orientation[{i}]", err)
-        orientation = tuple(math.radians(a) for a in degrees)
-    try:
-        return Grid(lower, upper, counts, orientation)
-    except GridError as exc:  # pragma: no cover - the checks above cover Grid's own
-        raise err("grid", str(exc)) from None
-
-
-def _grid_bounds(data: dict, axes, err: _Errors) -> tuple[list[float], list[float]]:
-    """Bounds per axis, angles range-checked in degrees and returned in radians."""
-    for a in axes:
-        if a not in data:
-            raise err(f"grid.{a}", "missing: give [lower, upper]")
-    lower, upper = [], []
-    for a in axes:
-        bounds = _vector(data[a], 2, f"grid.{a}", err)
-        if a in ANGLE_LIMITS:
-            for i, value in enumerate(bounds):
-                _check_degrees(value, a, f"grid.{a}[{i}]", err)
-        lo, hi = bounds
-        if lo >= hi:
-            raise err(f"grid.{a}", f"lower bound {lo} must be below upper bound {hi}")
-        if not math.isfinite(hi - lo):
-            raise err(f"grid.{a}", f"the range {hi - lo} is not a finite number")
-        scale = math.pi / 180 if a in ANGLE_LIMITS else 1.0  # degrees in YAML, radians in the API
-        lower.append(lo * scale)
-        upper.append(hi * scale)
-    return lower, upper
-
-
-def _grid_counts(data: dict, ndim: int, err: _Errors) -> list[int]:
-    """Nodes per axis: 2 to MAX_NODES each, and at most MAX_CELLS cells in all."""
-    if "n" not in data:
-        raise err("grid.n", "missing: nodes per axis (one integer, or one per axis)")
-    n = data["n"]
-    counts = n if isinstance(n, list) else [n]
-    for i, k in enumerate(counts):
-        if isinstance(k, bool) or not isinstance(k, int):
-            raise err("grid.n", f"must be integers, got {short_repr(k)}")
-        if k < 2:
-            raise err("grid.n", f"must be at least 2 on every axis, got {short_repr(k)} (axis {i})")
-        if k > MAX_NODES:
-            raise err(
-                "grid.n", f"at most {MAX_NODES} nodes per axis, got {short_repr(k)} (axis {i})"
-            )
-    if isinstance(n, list) and len(n) != ndim:
-        raise err("grid.n", f"give one integer or {ndim}, got {len(n)}")
-    counts = counts * ndim if len(counts) == 1 else counts
-    problem = cell_count_problem(counts)  # before any store exists
-    if problem:
-        raise err("grid.n", problem)
-    return counts
-
-
-def _chunks(value, grid: Grid, err: _Errors) -> tuple[int, ...] | None:
-    if value == "auto" or value is None:
-        return None
-    if not isinstance(value, list) or len(value) != grid.ndim:
-        raise err("chunks", f"must be 'auto' or a list of {grid.ndim} positive integers")
-    for c in value:
-        if isinstance(c, bool) or not isinstance(c, int) or c < 1:
-            raise err("chunks", f"must be positive integers, got {short_repr(c)}")
-    return tuple(min(c, n) for c, n in zip(value, grid.n, strict=True))
