@@ -10,6 +10,11 @@ __getattr__, __dir__, __all__ = attach(
     __name__,
     {
         "Mechanism": "sgpgrid.model.mechanism",
+        "MotionCertificate": "sgpgrid.model.certify",
+        "MotionCertificates": "sgpgrid.model.certify",
+        "certify_motion": "sgpgrid.model.certify",
+        "certify_motions": "sgpgrid.model.certify",
+        "margin_bounds": "sgpgrid.model.certify",
         "Octahedral": "sgpgrid.model.octahedral",
     },
 )

@@ -7,20 +7,16 @@ without paying for the compiler.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from itertools import combinations
 
 import numpy as np
 
 from sgpgrid import paper
 from sgpgrid.errors import InputError, MechanismError
+from sgpgrid.model.geometry import checked_anchors, checked_leg_limits, degeneracy
 from sgpgrid.model.octahedral import Octahedral, detect_octahedral
 
 _FLOAT = np.float64
-# Anchors closer than this fraction of the mechanism's size count as one point (and a body
-# this thin as a line): far above rounding, far below any real design's tolerances.
-_COINCIDENT = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,8 +90,11 @@ class Mechanism:
     name: str = "custom"
 
     def __post_init__(self):
-        base, platform = _anchors(self.base, "base"), _anchors(self.platform, "platform")
-        leg_min, leg_max = _leg_limits(self.leg_min, self.leg_max)
+        base, platform = (
+            checked_anchors(self.base, "base"),
+            checked_anchors(self.platform, "platform"),
+        )
+        leg_min, leg_max = checked_leg_limits(self.leg_min, self.leg_max)
         if not isinstance(self.name, str):
             raise MechanismError(f"name must be a string, got {type(self.name).__name__}")
         problem = degeneracy(base, platform)
@@ -228,6 +227,42 @@ class Mechanism:
         return out.reshape(shape)
 
     # -- direct kinematics (docs/model.md section 10) ---------------------------------------
+    def margin(self, poses) -> np.ndarray:
+        """The singularity margin ``1 / ||K_n^-1||_inf`` of pose(s) (docs/model.md 14.1).
+
+        Unit-free, continuous and zero exactly at parallel singularities; float values (see
+        :func:`sgpgrid.model.certify.margin_bounds` for proven bounds).
+
+        Examples
+        --------
+        >>> import math
+        >>> from sgpgrid import Mechanism, paper
+        >>> mech = Mechanism.paper()
+        >>> values = mech.margin([[*paper.P1], [0.1, 0.2, 1.0, math.pi / 2, 0.0, 0.0]])
+        >>> bool(values[0] > 0.01), bool(values[1] < 1e-9)  # Fichter's singularity: 0
+        (True, True)
+        """
+        from sgpgrid.model.certify import margin  # it imports Mechanism
+
+        return margin(self, poses)
+
+    def certify_motion(self, a, b, *, min_margin: float = 0.0, max_boxes: int | None = None):
+        """Prove the straight motion ``a -> b`` singularity-free and inside the leg limits, or
+        prove it is not (docs/model.md 14): :func:`sgpgrid.model.certify.certify_motion`.
+
+        Examples
+        --------
+        >>> from sgpgrid import Mechanism, paper
+        >>> mech = Mechanism.paper()
+        >>> certificate = mech.certify_motion(paper.P1, paper.P1)
+        >>> certificate.certified, certificate.sign
+        (True, 1)
+        """
+        from sgpgrid.model.certify import DEFAULT_MAX_BOXES, certify_motion
+
+        boxes = DEFAULT_MAX_BOXES if max_boxes is None else max_boxes
+        return certify_motion(self, a, b, min_margin=min_margin, max_boxes=boxes)
+
     def dk(self, legs) -> np.ndarray | list[np.ndarray]:
         """Every real direct-kinematics solution with z > 0 (3-3 mechanisms only).
 
@@ -360,111 +395,6 @@ class Mechanism:
 
     def __hash__(self) -> int:
         return hash((self.base.tobytes(), self.platform.tobytes(), self.leg_min, self.leg_max))
-
-
-def degeneracy(base: np.ndarray, platform: np.ndarray) -> str | None:
-    """Why legs between these anchors are singular at every pose, or None (docs/model.md 1.5).
-
-    Parameters
-    ----------
-    base, platform : ndarray, shape (6, 3)
-        Finite anchors in leg order.
-
-    Returns
-    -------
-    str or None
-        A one-line reason: the anchors of one body on one line (the platform can turn about
-        it), two legs with both ends equal (two equal rows of K), or four legs sharing one
-        anchor (four lines through a point are linearly dependent). The 3-3 pattern, each
-        anchor shared by two legs, is not degenerate.
-    """
-    size = max(_radius(base), _radius(platform))
-    tol = _COINCIDENT * size
-    for label, points in (("base", base), ("platform", platform)):
-        groups = _coincident_groups(points, tol)
-        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
-        if spread[1] <= tol:
-            count = f"{len(groups)} distinct point{'s' if len(groups) > 1 else ''}"
-            return (
-                f"{label}: the anchors lie on one line ({count}), so the platform can turn "
-                "about it at every pose; give at least 3 anchors not on one line"
-            )
-        shared = next((g for g in groups if len(g) > 3), None)
-        if shared:
-            return (
-                f"{label}: legs {_legs_text(shared)} share one anchor; four leg lines through "
-                "a point make every pose singular, at most 3 legs may share an anchor"
-            )
-    for i, j in combinations(range(6), 2):
-        if _distance(base[i], base[j]) <= tol and _distance(platform[i], platform[j]) <= tol:
-            return (
-                f"legs {i + 1} and {j + 1} join the same base and platform anchors, so every "
-                "pose is singular; each leg needs its own pair of anchors"
-            )
-    return None
-
-
-def _anchors(value, label: str) -> np.ndarray:
-    """A private finite float64 copy of ``(6, 3)`` anchors (a copy: callers keep theirs)."""
-    try:
-        arr = np.asarray(value)
-        if arr.dtype.kind not in "iufO":
-            raise TypeError
-        arr = np.array(arr, dtype=_FLOAT, order="C")
-    except (TypeError, ValueError):
-        raise MechanismError(
-            f"{label}: anchors must be numbers, an array of shape (6, 3), "
-            f"got {type(value).__name__}"
-        ) from None
-    if arr.shape != (6, 3):
-        raise MechanismError(f"{label}: anchors must have shape (6, 3), got {arr.shape}")
-    bad = np.argwhere(~np.isfinite(arr))
-    if bad.size:
-        i, j = (int(v) for v in bad[0])
-        raise MechanismError(f"{label}: anchors must be finite, got {arr[i, j]} at [{i}, {j}]")
-    return arr
-
-
-def _leg_limits(leg_min, leg_max) -> tuple[float, float]:
-    try:
-        low, high = float(leg_min), float(leg_max)
-    except (TypeError, ValueError):
-        raise MechanismError(
-            f"leg_min and leg_max must be numbers, got {type(leg_min).__name__} "
-            f"and {type(leg_max).__name__}"
-        ) from None
-    if not 0.0 < low < high < math.inf:
-        raise MechanismError(
-            f"leg_min and leg_max: need 0 < leg_min < leg_max, both finite, got {low} and {high}"
-        )
-    return low, high
-
-
-def _radius(points: np.ndarray) -> float:
-    return float(np.max(np.abs(points - points.mean(axis=0))))
-
-
-def _distance(a: np.ndarray, b: np.ndarray) -> float:
-    # the largest coordinate difference: a Euclidean norm would square subnormal differences
-    # to zero and merge points that are distinct
-    return float(np.max(np.abs(a - b)))
-
-
-def _coincident_groups(points: np.ndarray, tol: float) -> list[list[int]]:
-    """Legs grouped by shared anchor: each group's points lie within ``tol`` of its first."""
-    groups: list[list[int]] = []
-    for i, point in enumerate(points):
-        group = next((g for g in groups if _distance(points[g[0]], point) <= tol), None)
-        if group is None:
-            groups.append([i])
-        else:
-            group.append(i)
-    return groups
-
-
-def _legs_text(legs: list[int]) -> str:
-    names = [str(i + 1) for i in legs]
-    return ", ".join(names[:-1]) + " and " + names[-1]
 
 
 def _kinematics():
