@@ -24,7 +24,7 @@ DOCS = ROOT / "docs" / "benchmarks.md"
 NOTES = ROOT / "benchmarks" / "notes.md"  # hand-written, kept across runs
 TABLES = (
     "evaluate", "engine", "label", "table1", "table2", "cluster", "estimate", "pathgrid",
-    "adaptive", "plan", "clearance", "dk", "assembly", "integrity", "read",
+    "adaptive", "plan", "certified", "clearance", "dk", "assembly", "integrity", "read",
 )  # fmt: skip
 
 
@@ -417,6 +417,10 @@ def bench_assembly(args):
 
 def bench_read(args):
     _script("read")
+
+
+def bench_certified(args):
+    _script("certified")
 
 
 def main(argv=None) -> int:

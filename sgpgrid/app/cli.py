@@ -15,7 +15,14 @@ from pathlib import Path
 from sgpgrid.errors import SgpgridError
 
 PROGRAM = "sgpgrid"
-OBJECTIVES = ("clearance", "length")  # sgpgrid.planning.objective.OBJECTIVES (tested to agree)
+OBJECTIVES = ("margin", "clearance", "length")  # planning.objective.OBJECTIVES (tested to agree)
+_MIN_MARGIN = {
+    "type": float,
+    "default": None,
+    "metavar": "M",
+    "help": "accept only motions whose certified singularity margin is at least M "
+    "(a band kept clear of singularities; default: the config's, else 0)",
+}
 
 DESCRIPTION = """\
 Map the singularity-free workspace of a Stewart-Gough platform on a grid of poses, measure
@@ -174,11 +181,11 @@ def _plan_command(sub) -> None:
         sub,
         "plan",
         "plan a singularity-free path between two poses",
-        "Plans a smooth path between two poses of one connected component, checked densely "
-        "to cross\nno singularity, and prints what it found. Writes plan.csv, plan.json and "
-        "figures (paper\nFigs. 7 and 9) into the config's output directory. Runs evaluate, "
-        "label and clearance\nfirst if the store lacks them. Poses are X Y Z ALPHA BETA "
-        "GAMMA, the angles in degrees.",
+        "Plans a smooth path between two poses of one connected component, every motion "
+        "certified to\ncross no singularity, and prints what it found. Writes plan.csv, "
+        "plan.json and figures (paper\nFigs. 7 and 9) into the config's output directory. "
+        "Runs evaluate, label and clearance\nfirst if the store lacks them. Poses are "
+        "X Y Z ALPHA BETA GAMMA, the angles in degrees.",
         "sgpgrid plan configs/path_planning.yaml --start -0.3 1.2 1.4 -27 9 -9 \\\n"
         "               --goal -0.6 0.6 0.9 -9 -54 0",
     )
@@ -198,9 +205,11 @@ def _plan_command(sub) -> None:
         "--objective",
         choices=OBJECTIVES,
         default=None,
-        help="what the path minimises: 'clearance' (length plus a penalty near the "
-        "boundary, the paper's cost) or 'length' alone",
+        help="what the path minimises: 'margin' (length plus a penalty near a singularity, "
+        "the default), 'clearance' (length plus a penalty near the boundary, the paper's "
+        "cost) or 'length' alone",
     )
+    query.add_argument("--min-margin", **_MIN_MARGIN)
     _execution_options(p)
 
 
@@ -220,6 +229,7 @@ def _assembly_command(sub) -> None:
     query = p.add_argument_group("query (default: the config's assembly: section)")
     query.add_argument("--pose", help="the pose whose legs are kept", **_POSE)
     query.add_argument("--target", help="the assembly mode to reach", **_POSE)
+    query.add_argument("--min-margin", **_MIN_MARGIN)
     _execution_options(p)
 
 

@@ -8,6 +8,7 @@ anything is written: no store, lock file or repair for input that is refused.
 from __future__ import annotations
 
 import json
+import math
 import sys
 from contextlib import contextmanager
 from dataclasses import replace
@@ -121,6 +122,8 @@ def _plan(args) -> int:
         changes["time_limit"] = args.time_limit
     if args.objective is not None:
         changes["objective"] = args.objective
+    if args.min_margin is not None:
+        changes["min_margin"] = _min_margin(args)
     config = replace(config, plan=replace(config.plan or PlanConfig(), **changes))
     runner.plan_request(config)  # the poses checked before anything is written
     execution = _execution(args)
@@ -133,10 +136,13 @@ def _plan(args) -> int:
 def _assembly(args) -> int:
     """``sgpgrid assembly``: the config's (or the command line's) assembly-mode change."""
     from sgpgrid.app import runner
-    from sgpgrid.app.config import load_config
+    from sgpgrid.app.config import AssemblyConfig, load_config
     from sgpgrid.app.summaries import assembly_summary
 
     config = load_config(args.config)
+    if args.min_margin is not None:
+        settings = replace(config.assembly or AssemblyConfig(), min_margin=_min_margin(args))
+        config = replace(config, assembly=settings)
     poses = _poses(args, ("pose", "target"))
     runner.assembly_request(config, **poses)  # checked before anything is written
     execution = _execution(args)
@@ -144,6 +150,13 @@ def _assembly(args) -> int:
         output = runner.assembly_config(config, **execution, **poses)
     print(assembly_summary(output.plan, output.modes, output.files, title=config.name))
     return 0
+
+
+def _min_margin(args) -> float:
+    """``--min-margin``, checked: a finite number >= 0."""
+    if not (math.isfinite(args.min_margin) and args.min_margin >= 0):
+        raise SgpgridError(f"--min-margin must be finite and >= 0, got {args.min_margin}")
+    return float(args.min_margin)
 
 
 def _poses(args, names) -> dict:

@@ -28,7 +28,7 @@ from sgpgrid.app.config_sections import (
 from sgpgrid.app.yaml_loader import Refused, parse_yaml, yaml_message
 from sgpgrid.errors import ConfigError
 from sgpgrid.model import Mechanism
-from sgpgrid.planning.objective import OBJECTIVES
+from sgpgrid.planning.objective import DEFAULT_MARGIN_WEIGHT, DEFAULT_OBJECTIVE, OBJECTIVES
 from sgpgrid.workspace import AXES, Grid
 from sgpgrid.workspace.grid import short_repr
 
@@ -37,8 +37,9 @@ from sgpgrid.workspace.grid import short_repr
 REPORT_STAGES = {"volume": ("label",), "figures": ("evaluate",), "plan": (), "assembly": ()}
 DEFAULT_STAGES = ("evaluate", "label", "volume", "figures")  # `stages` omitted
 _TOP_KEYS = {"name", "mechanism", "grid", "chunks", "output", "stages", "plan", "assembly"}
-_ASSEMBLY_KEYS = {"pose", "target", "seed", "time_limit", "objective"}
+_ASSEMBLY_KEYS = {"pose", "target", "seed", "time_limit", "objective", "min_margin"}
 _PLAN_KEYS = {"start", "goal", "seed", "time_limit", "objective", "clearance_weight"}
+_PLAN_KEYS |= {"margin_weight", "min_margin"}
 MAX_NAME = 200  # characters of `name`, a directory name under results/
 # absolute outputs refused: writing a store there would litter (or, as root, damage) the system
 _SYSTEM_ROOTS = {"/", "/etc", "/usr", "/bin", "/sbin", "/proc", "/sys", "/dev", "/boot", "/var"}
@@ -56,19 +57,26 @@ class PlanConfig:
     seed : int
     time_limit : float
         Seconds of improvement after the first path (0 = the first path).
-    objective : {"clearance", "length"}
-        What the planner minimises: length plus a penalty for low clearance (the paper's
-        cost, docs/model.md section 9.2) or length alone.
+    objective : {"margin", "clearance", "length"}
+        What the planner minimises: length plus a penalty for a low singularity margin
+        (the default), length plus a penalty for low clearance (the paper's cost,
+        docs/model.md section 9.2) or length alone.
     clearance_weight : float
-        The penalty's weight ``w`` (docs/model.md section 9.2).
+        The clearance penalty's weight ``w`` (docs/model.md section 9.2).
+    margin_weight : float
+        The margin penalty's weight (sgpgrid.planning.objective).
+    min_margin : float
+        Only motions whose certified margin is at least this (docs/model.md 14).
     """
 
     start: tuple[float, ...] | None = None
     goal: tuple[float, ...] | None = None
     seed: int = 0
     time_limit: float = 1.0
-    objective: str = "clearance"
+    objective: str = DEFAULT_OBJECTIVE
     clearance_weight: float = 2.0
+    margin_weight: float = DEFAULT_MARGIN_WEIGHT
+    min_margin: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -82,7 +90,8 @@ class AssemblyConfig:
     target: tuple[float, ...] | None = None
     seed: int = 0
     time_limit: float = 1.0
-    objective: str = "clearance"
+    objective: str = DEFAULT_OBJECTIVE
+    min_margin: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -336,8 +345,9 @@ def _assembly(data, err: ConfigErrors) -> AssemblyConfig:
         if key in data
     }
     query = _plan({k: data[k] for k in ("seed", "time_limit", "objective") if k in data}, err)
+    low = _min_margin(data, "assembly", err)
     return AssemblyConfig(
-        poses.get("pose"), poses.get("target"), query.seed, query.time_limit, query.objective
+        poses.get("pose"), poses.get("target"), query.seed, query.time_limit, query.objective, low
     )
 
 
@@ -355,7 +365,7 @@ def _plan(data, err: ConfigErrors) -> PlanConfig:
     time_limit = number(data.get("time_limit", 1.0), "plan.time_limit", err)
     if time_limit < 0:
         raise err("plan.time_limit", f"must be >= 0 seconds, got {time_limit}")
-    objective = data.get("objective", "clearance")
+    objective = data.get("objective", DEFAULT_OBJECTIVE)
     if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise err(
             "plan.objective", f"must be one of {list(OBJECTIVES)}, got {short_repr(objective)}"
@@ -363,4 +373,21 @@ def _plan(data, err: ConfigErrors) -> PlanConfig:
     weight = number(data.get("clearance_weight", 2.0), "plan.clearance_weight", err)
     if weight < 0:
         raise err("plan.clearance_weight", f"must be >= 0, got {weight}")
-    return PlanConfig(poses.get("start"), poses.get("goal"), seed, time_limit, objective, weight)
+    margin_weight = number(
+        data.get("margin_weight", DEFAULT_MARGIN_WEIGHT), "plan.margin_weight", err
+    )
+    if margin_weight < 0:
+        raise err("plan.margin_weight", f"must be >= 0, got {margin_weight}")
+    low = _min_margin(data, "plan", err)
+    return PlanConfig(
+        poses.get("start"), poses.get("goal"), seed, time_limit, objective, weight,
+        margin_weight, low,
+    )  # fmt: skip
+
+
+def _min_margin(data: dict, section: str, err: ConfigErrors) -> float:
+    """``min_margin`` of a ``plan:`` or ``assembly:`` section: a finite number >= 0."""
+    low = number(data.get("min_margin", 0.0), f"{section}.min_margin", err)
+    if low < 0:
+        raise err(f"{section}.min_margin", f"must be >= 0, got {low}")
+    return low

@@ -156,8 +156,10 @@ def plan_report(
     """Plan ``start -> goal`` with ``settings``; write plan.csv, plan.json and the figures.
 
     Besides the plan itself (paper Fig. 7: task space, joint space, det B), the same query
-    planned by length alone is drawn beside it (paper Fig. 9) when the objective is the
-    clearance one.
+    is planned under every objective and det B and the singularity margin along each are
+    drawn in plan_costing.png (paper Fig. 9 redone), with a second query where the
+    objectives differ if each gave the direct motion
+    (:func:`sgpgrid.planning.figures.objective_queries`).
 
     Returns
     -------
@@ -173,28 +175,35 @@ def plan_report(
         "progress": progress,
         "client": client,
     }
+    weights = {
+        "clearance_weight": settings.clearance_weight,
+        "margin_weight": settings.margin_weight,
+    }
     result = plan(
         workspace,
         start,
         goal,
         objective=settings.objective,
-        clearance_weight=settings.clearance_weight,
+        min_margin=settings.min_margin,
+        **weights,
         **options,
     )
     output.mkdir(parents=True, exist_ok=True)
     files = [result.to_csv(output / "plan.csv"), result.to_json(output / "plan.json")]
     label = f"{title}: first path {result.first_path_seconds:.3g} s, {result.seconds:.3g} s in all"
     files.append(figures.trajectory_figure(result, output / "plan.png", title=label))
-    if settings.objective == "clearance":
-        by_length = plan(workspace, start, goal, objective="length", **options)
-        files.append(
-            figures.costing_figure(
-                result,
-                by_length,
-                output / "plan_costing.png",
-                title=f"{title}: det B, costed against uncosted (paper Fig. 9)",
-            )
+    queries = figures.objective_queries(
+        workspace, start, goal, result, time_limit=settings.time_limit, progress=progress,
+        **weights,
+    )  # fmt: skip
+    files.append(
+        figures.objectives_figure(
+            queries,
+            workspace.grid.spacing,
+            output / "plan_costing.png",
+            title=f"{title}: det B and the singularity margin by objective (paper Fig. 9)",
         )
+    )
     return result, files
 
 
@@ -229,6 +238,7 @@ def assembly_report(
         seed=settings.seed,
         time_limit=settings.time_limit,
         objective=settings.objective,
+        min_margin=settings.min_margin,
         workers=workers,
         progress=progress,
         client=client,

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 OBJECTIVE_WORDS = {
+    "margin": "length plus the singularity-margin penalty",
     "clearance": "length plus the clearance penalty",
     "length": "length alone",
 }
@@ -38,7 +39,7 @@ def plan_rows(plan) -> list[tuple[str, str]]:
         ("length", f"{plan.length:.4g} cell widths ({points:,} points, {via:,} via points)"),
         ("objective", f"{plan.objective} = {plan.objective_value:.4g} ({words})"),
         ("min clearance", f"{plan.min_clearance:.3g} cell widths"),
-        # a certified clearance margin, once plans carry one, is a row here: ("margin", ...)
+        ("margin", _margin_text(plan)),
         ("smoothed", "yes (cubic spline)" if plan.smoothed else "no (the piecewise-linear path)"),
         ("component", f"{plan.component} ({_aspect_name(plan.aspect)} aspect)"),
     ]
@@ -66,6 +67,15 @@ def assembly_summary(plan, modes, files, *, title: str) -> str:
     lines += _rows(rows)
     lines += _files(files)
     return "\n".join(lines)
+
+
+def _margin_text(plan) -> str:
+    """The singularity margin: the certified bound along the path, or why there is none."""
+    at_poses = f"smallest at a pose {plan.min_pose_margin:.3g}"
+    band = f", required >= {plan.min_margin:.3g}" if plan.min_margin > 0 else ""
+    if not plan.certified:
+        return f"not certified (sampled motion checks); {at_poses}"
+    return f">= {plan.margin:.3g} along the whole path, certified ({at_poses}{band})"
 
 
 def _pose_text(pose) -> str:

@@ -149,7 +149,7 @@ class Mechanism:
         """
         flat, shape = _as_pose_batch(poses)
         out = np.empty((flat.shape[0], 6))
-        _kinematics().ik_batch(flat, self.base, self.platform, out)
+        _batch_kernel("ik", flat)(flat, self.base, self.platform, out)
         return out.reshape(shape + (6,))
 
     def det_b(self, poses) -> np.ndarray:
@@ -166,7 +166,7 @@ class Mechanism:
         """
         flat, shape = _as_pose_batch(poses)
         out = np.empty(flat.shape[0])
-        _kinematics().det_b_batch(flat, self.base, self.platform, out)
+        _batch_kernel("det_b", flat)(flat, self.base, self.platform, out)
         return out.reshape(shape)
 
     def det_k(self, poses) -> tuple[np.ndarray, np.ndarray]:
@@ -184,7 +184,7 @@ class Mechanism:
         flat, shape = _as_pose_batch(poses)
         det = np.empty(flat.shape[0])
         bound = np.empty(flat.shape[0])
-        _kinematics().det_k_batch(flat, self.base, self.platform, det, bound)
+        _batch_kernel("det_k", flat)(flat, self.base, self.platform, det, bound)
         return det.reshape(shape), bound.reshape(shape)
 
     def aspect(self, poses) -> np.ndarray:
@@ -223,7 +223,9 @@ class Mechanism:
         """
         flat, shape = _as_pose_batch(poses)
         out = np.empty(flat.shape[0], dtype=np.int8)
-        _kinematics().state_batch(flat, self.base, self.platform, self.leg_min, self.leg_max, out)
+        _batch_kernel("state", flat)(
+            flat, self.base, self.platform, self.leg_min, self.leg_max, out
+        )
         return out.reshape(shape)
 
     # -- direct kinematics (docs/model.md section 10) ---------------------------------------
@@ -395,6 +397,16 @@ class Mechanism:
 
     def __hash__(self) -> int:
         return hash((self.base.tobytes(), self.platform.tobytes(), self.leg_min, self.leg_max))
+
+
+# Below this many poses the kinematics run on the calling thread (see _kernels/kinematics.py).
+_SERIAL_BELOW = 256
+
+
+def _batch_kernel(name: str, flat: np.ndarray):
+    """The batch kernel ``name`` of the kinematics, serial for small batches."""
+    suffix = "serial" if flat.shape[0] < _SERIAL_BELOW else "batch"
+    return getattr(_kinematics(), f"{name}_{suffix}")
 
 
 def _kinematics():

@@ -19,6 +19,7 @@ __getattr__, __dir__, __all__ = attach(
         "ClearanceObjective": "sgpgrid.planning.objective",
         "ComponentCells": "sgpgrid.planning.component",
         "LengthObjective": "sgpgrid.planning.objective",
+        "MarginObjective": "sgpgrid.planning.objective",
         "Objective": "sgpgrid.planning.objective",
         "Plan": "sgpgrid.planning.result",
         "Planner": "sgpgrid.planning.planner",

@@ -15,7 +15,11 @@ import numpy as np
 from sgpgrid.errors import NoAssemblyModeError
 from sgpgrid.planning.checks import as_workspace, checked_pose, component_of
 from sgpgrid.planning.component import require_planning_stages
-from sgpgrid.planning.objective import DEFAULT_CLEARANCE_WEIGHT
+from sgpgrid.planning.objective import (
+    DEFAULT_CLEARANCE_WEIGHT,
+    DEFAULT_MARGIN_WEIGHT,
+    DEFAULT_OBJECTIVE,
+)
 from sgpgrid.planning.planner import Planner
 from sgpgrid.planning.result import Plan
 from sgpgrid.planning.search import check_budget
@@ -141,12 +145,15 @@ def plan_assembly_change(
     pose,
     target=None,
     *,
-    objective="clearance",
+    objective=DEFAULT_OBJECTIVE,
     seed: int | None = None,
     time_limit: float = 1.0,
     max_samples: int | None = None,
     smooth: bool = True,
+    min_margin: float = 0.0,
+    certify: bool = True,
     clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+    margin_weight: float = DEFAULT_MARGIN_WEIGHT,
     workers: int | None = None,
     progress: bool = True,
     client=None,
@@ -154,8 +161,9 @@ def plan_assembly_change(
     """A singularity-free motion from ``pose`` to another assembly mode of its legs.
 
     The roadmap plans ``pose`` -> the target's nearest node in the component, then a straight
-    motion reaches the target (paper Eq. 27); the whole path is smoothed and re-checked. Its
-    joint-space path starts and ends at the same legs (checked).
+    motion reaches the target (paper Eq. 27); the whole path is smoothed, and every step of
+    it is certified as :func:`~sgpgrid.planning.plan`'s are. Its joint-space path starts and
+    ends at the same legs (checked).
 
     Parameters
     ----------
@@ -165,8 +173,9 @@ def plan_assembly_change(
         The starting pose.
     target : array_like, optional
         The mode to reach (a pose with the same legs); default: the nearest reachable one.
-    objective, seed, clearance_weight
-        As for :class:`~sgpgrid.planning.Planner`.
+    objective, seed, min_margin, certify, clearance_weight, margin_weight
+        As for :class:`~sgpgrid.planning.Planner`: with ``min_margin`` every motion keeps
+        at least that margin, and a pose or target inside the band is refused.
     time_limit, max_samples, smooth
         As for :meth:`~sgpgrid.planning.Planner.solve`.
     workers, progress, client
@@ -181,7 +190,8 @@ def plan_assembly_change(
     NoAssemblyModeError
         If no other mode lies in the pose's component (the message lists each mode and why).
     InvalidPoseError
-        If ``pose`` (or ``target``) is not a valid pose, or ``target`` has other legs.
+        If ``pose`` (or ``target``) is not a valid pose, or its margin is below
+        ``min_margin``.
     InputError
         An invalid budget, objective or seed.
 
@@ -200,6 +210,8 @@ def plan_assembly_change(
     True
     >>> bool(np.all(np.sign(result.det_b) == -1))  # and never a singularity between
     True
+    >>> result.certified and bool(result.margin > 0)  # proven so, along the whole path
+    True
     >>> bool(np.abs(result.path[-1] - pose).max() > 0.1)  # another pose: another mode
     True
     """
@@ -214,11 +226,16 @@ def plan_assembly_change(
         home,
         objective=objective,
         seed=seed,
+        min_margin=min_margin,
+        certify=certify,
         clearance_weight=clearance_weight,
+        margin_weight=margin_weight,
         workers=workers,
         progress=progress,
         client=client,
     )
+    planner.validity.require_pose(pose, "pose")
+    planner.validity.require_pose(goal, "target" if target is not None else "the nearest mode")
     node = _nearest_node(planner.validity, goal)
     budget = {"time_limit": time_limit, "max_samples": max_samples, "smooth": smooth}
     if node is None or np.array_equal(node, goal):

@@ -2,11 +2,11 @@
 
 Uniformly sampled roadmaps find narrow passages slowly, but a component is face-connected by
 construction, so a lattice path between the start's and the goal's cells always exists. It
-is found by a jitted A* whose every step is a valid motion between cell nodes (checked as the
-search relaxes it); then, from each waypoint, the farthest cell of the lattice path that a
-valid straight motion reaches becomes the next waypoint (exponential then binary search,
-every motion checked by the space's motion validator). The waypoints are cells of the
-component: the roadmap takes them as nodes.
+is found by a jitted A* whose every step is a valid (certified) motion between cell nodes
+(checked as the search relaxes it); then, from each waypoint, the farthest cell of the
+lattice path that a valid straight motion reaches becomes the next waypoint (exponential
+then binary search, every motion checked by the space's motion validator). The waypoints
+are cells of the component: the roadmap takes them as nodes.
 """
 
 from __future__ import annotations
@@ -44,16 +44,15 @@ def guide_waypoints(space, start: np.ndarray, goal: np.ndarray, scratch=None):
     out = scratch.out
     n = np.int64(c.cells.size)
     blocked: list[int] = []
-    rule = space.state_rule
+    rule = space.motion_rule
     for attempt in range(ATTEMPTS + 1):
         # first an unchecked search: its path's steps are checked by the shortcut anyway, and
         # almost always hold (a checked search spends a step check per cell it closes); if
         # one fails, the searches that follow check every step they take
-        per_cell = rule[-1] if attempt else -1.0
         keys = np.array(sorted(blocked), np.int64)
         length = lattice_search(
             c.cells, c.shape, ends[0], ends[1], HEURISTIC_WEIGHT, keys, out,
-            *rule[:-1], per_cell, *scratch.next(),
+            c.lower, c.spacing, rule, attempt > 0, *scratch.next(),
         )  # fmt: skip
         if length < 0:
             return None

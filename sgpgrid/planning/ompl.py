@@ -51,7 +51,12 @@ from sgpgrid.planning._ompl_glue import (
     path_cost,
     roadmap_query,
 )
-from sgpgrid.planning.objective import DEFAULT_CLEARANCE_WEIGHT, as_objective
+from sgpgrid.planning.objective import (
+    DEFAULT_CLEARANCE_WEIGHT,
+    DEFAULT_MARGIN_WEIGHT,
+    DEFAULT_OBJECTIVE,
+    as_objective,
+)
 from sgpgrid.planning.result import Plan
 from sgpgrid.planning.search import check_budget
 from sgpgrid.planning.space import PlanningSpace
@@ -237,8 +242,11 @@ def solve(setup: OmplSetup, start, goal, *, time_limit: float = 1.0, max_samples
         found the first and the kept path (``history`` holds those two); ``planner`` is
         ``"ompl:<name>"``. Of a :func:`make_setup` setup without sgpgrid's validity,
         ``legs``, ``det_b`` and ``clearance`` are NaN, ``component`` and ``aspect`` 0, and
-        ``length`` is in the state space's own coordinates. OMPL's status and the callback
-        counts stay in ``setup.status`` and ``setup.guard.counts``.
+        ``length`` is in the state space's own coordinates, and ``certified`` is False.
+        With sgpgrid's validity, ``certified``, ``margin`` and ``margins`` are filled as
+        sgpgrid's planner fills them (each step of OMPL's path certified again for its
+        margin bound). OMPL's status and the callback counts stay in ``setup.status`` and
+        ``setup.guard.counts``.
 
     Raises
     ------
@@ -321,12 +329,14 @@ def _plan(setup: OmplSetup, path: np.ndarray, cost: float, budget: _Budget, hist
     """The outcome of a solve as a :class:`Plan` (see :func:`solve` for what OMPL lacks)."""
     space = setup.space
     k = path.shape[0]
+    certified, margin, margins = False, math.nan, np.full(k, np.nan)
     if space is not None:
         validity = space.validity
         legs, det_b = validity.mechanism.ik(path), validity.mechanism.det_b(path)
         clearance = validity.clearance(path)
         steps = np.diff(validity.to_index(path), axis=0)
         component, aspect = int(validity.component.id), int(validity.aspect)
+        certified, margin, margins = _certificate(validity, path)
     else:
         legs, det_b, clearance = np.full((k, 6), np.nan), np.full(k, np.nan), np.full(k, np.nan)
         steps = np.diff(path, axis=0)
@@ -352,7 +362,25 @@ def _plan(setup: OmplSetup, path: np.ndarray, cost: float, budget: _Budget, hist
         seed=setup.seed,
         planner=f"ompl:{setup.planner_name}",
         history=history,
+        certified=certified,
+        margin=margin,
+        margins=margins,
+        min_margin=float(getattr(space.validity, "min_margin", 0.0)) if space else 0.0,
     )
+
+
+def _certificate(validity, path: np.ndarray):
+    """``(certified, margin, margins)`` of OMPL's path under sgpgrid's validity: each step was
+    passed by its motion validator, and is certified again here for its margin bound."""
+    margins = validity.margin_batch(path)
+    if not getattr(validity, "certified", False):
+        return False, math.nan, margins
+    if path.shape[0] < 2:
+        bound = validity.motion_margin(path[0], path[0])
+        return bool(bound > 0), float(bound), margins
+    costs, bounds = validity.check_path(path)
+    certified = bool(np.all(np.isfinite(costs)))
+    return certified, float(np.min(bounds)) if certified else math.nan, margins
 
 
 def _reset(setup: OmplSetup, start: np.ndarray, goal: np.ndarray) -> None:
@@ -445,8 +473,9 @@ def setup_for(
     *,
     planner: str = "PRMstar",
     seed: int = 0,
-    objective="clearance",
+    objective=DEFAULT_OBJECTIVE,
     clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+    margin_weight: float = DEFAULT_MARGIN_WEIGHT,
     cost_threshold=None,
 ) -> OmplSetup:
     """An OMPL problem over a component, with sgpgrid's validity, motion validator and cost.
@@ -454,17 +483,18 @@ def setup_for(
     Parameters
     ----------
     validity : sgpgrid.planning.Validity
-        The component's checker; its ``is_valid`` and ``motion_valid`` become OMPL's state
-        validity checker and motion validator.
+        The component's checker; its ``is_valid`` and ``motion_valid`` (certified, docs/
+        model.md 14, unless the validity was made with ``certify=False``) become OMPL's
+        state validity checker and motion validator.
     planner : str
         A planner of ``ompl.geometric`` (see :func:`available_planners`).
     seed : int
         OMPL's seed.
-    objective : {"clearance", "length"} or Objective
+    objective : {"margin", "clearance", "length"} or Objective
         The objective OMPL optimises (as for :class:`~sgpgrid.planning.Planner`): each
         motion costs what it costs sgpgrid's planner, so ``Plan.objective_value`` compares.
-    clearance_weight : float
-        Of the ``"clearance"`` objective.
+    clearance_weight, margin_weight : float
+        Of the ``"clearance"`` and ``"margin"`` objectives.
     cost_threshold : float, optional
         As for :func:`make_setup` (:data:`FIRST_SOLUTION` stops at the first solution).
 
@@ -473,7 +503,7 @@ def setup_for(
     OmplSetup
         Pass it to :func:`solve` with a start, a goal and a budget.
     """
-    space = PlanningSpace(validity, as_objective(objective, clearance_weight))
+    space = PlanningSpace(validity, as_objective(objective, clearance_weight, margin_weight))
     setup = make_setup(
         validity.lower - validity.component.spacing / 2,
         validity.upper + validity.component.spacing / 2,

@@ -5,8 +5,8 @@ A :class:`Planner` owns one component's state, as an OMPL planner owns its data:
 store once), the objective, the PRM* roadmap and the lattice guide's arrays. Each
 :meth:`Planner.solve` runs the anytime search of :mod:`sgpgrid.planning.search` on them and
 leaves the roadmap grown for the next query; two planners share nothing. :func:`plan` is
-the one-call form: a new planner per call. The path found is then smoothed and densely
-re-checked (:mod:`sgpgrid.planning.smoothing`).
+the one-call form: a new planner per call. The path found is then smoothed, and every step of
+the returned path is certified (:mod:`sgpgrid.planning.smoothing`).
 """
 
 from __future__ import annotations
@@ -18,13 +18,18 @@ from sgpgrid.planning import stored
 from sgpgrid.planning.checks import as_workspace, checked_pose, component_of, same_component
 from sgpgrid.planning.component import require_planning_stages
 from sgpgrid.planning.guide import GuideScratch
-from sgpgrid.planning.objective import DEFAULT_CLEARANCE_WEIGHT, as_objective
+from sgpgrid.planning.objective import (
+    DEFAULT_CLEARANCE_WEIGHT,
+    DEFAULT_MARGIN_WEIGHT,
+    DEFAULT_OBJECTIVE,
+    as_objective,
+)
 from sgpgrid.planning.result import Plan
 from sgpgrid.planning.roadmap import Roadmap
 from sgpgrid.planning.search import Search, check_budget
 from sgpgrid.planning.smoothing import smoothed_path
 from sgpgrid.planning.space import PlanningSpace
-from sgpgrid.planning.validity import DEFAULT_SAMPLES_PER_CELL, Validity
+from sgpgrid.planning.validity import DEFAULT_SAMPLES_PER_CELL, Validity, check_min_margin
 
 
 class Planner:
@@ -36,18 +41,29 @@ class Planner:
         A workspace with complete ``evaluate``, ``label`` and ``clearance`` stages.
     component : int, optional
         The component to plan in; default: the first query's start's component.
-    objective : {"clearance", "length"} or Objective
-        What a path costs: ``"clearance"`` is the paper's cost, length plus a penalty for
-        low clearance, ``integral (1 + clearance_weight / clearance) ds``; ``"length"`` is
-        the length alone, whose shortest paths hug singularities (paper Fig. 9). Another
+    objective : {"margin", "clearance", "length"} or Objective
+        What a path costs: ``"margin"`` (the default) is length plus a penalty for passing
+        near a singularity, ``integral (1 + margin_weight / margin) ds`` with the margin of
+        docs/model.md 14.1, which keeps paths well-conditioned at any grid resolution;
+        ``"clearance"`` is the paper's cost, length plus a penalty for low clearance (in
+        cell widths), ``integral (1 + clearance_weight / clearance) ds``; ``"length"`` is the
+        length alone, whose shortest paths hug singularities (paper Fig. 9). Another
         objective object (see :mod:`sgpgrid.planning.objective`) may be given.
     seed : int, optional
         Seed of the roadmap sampler: the same seed and budget give the same paths. Default:
         one drawn from the operating system, kept as :attr:`seed`.
-    clearance_weight : float
-        ``clearance_weight`` of the ``"clearance"`` objective (unused by the others).
+    min_margin : float, optional
+        Accept only motions whose certified margin is at least this (a band kept clear of
+        every singularity); a start or goal inside the band is refused. Default 0 (or the
+        given ``validity``'s).
+    certify : bool, optional
+        False plans with the sampled motion check instead of the certified one (faster;
+        the plan says ``certified = False``). Default True (or the given ``validity``'s).
+    clearance_weight, margin_weight : float
+        The weights of the ``"clearance"`` and ``"margin"`` objectives (each unused by the
+        others).
     samples_per_cell : float
-        Dense samples of the motion check per cell width (at least 10).
+        Poses per cell width of the returned path and of the sampled check (at least 10).
     validity : Validity, optional
         The component's validity checker and motion validator, if already built (or
         another with its interface); default: read from the workspace.
@@ -95,9 +111,12 @@ class Planner:
         workspace,
         component: int | None = None,
         *,
-        objective="clearance",
+        objective=DEFAULT_OBJECTIVE,
         seed: int | None = None,
+        min_margin: float | None = None,
+        certify: bool | None = None,
         clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+        margin_weight: float = DEFAULT_MARGIN_WEIGHT,
         samples_per_cell: float = DEFAULT_SAMPLES_PER_CELL,
         validity=None,
         load_roadmap: bool = False,
@@ -107,9 +126,13 @@ class Planner:
     ):
         self.workspace = as_workspace(workspace)
         require_planning_stages(self.workspace)
-        self.objective = as_objective(objective, clearance_weight)
+        self.objective = as_objective(objective, clearance_weight, margin_weight)
         self.seed = _seed(seed)
+        if min_margin is not None:
+            min_margin = check_min_margin(min_margin)
         self._options = {
+            "min_margin": 0.0 if min_margin is None else min_margin,
+            "certify": True if certify is None else certify,
             "samples_per_cell": samples_per_cell,
             "workers": workers,
             "progress": progress,
@@ -124,6 +147,7 @@ class Planner:
                     f"component {component} given with the validity of component "
                     f"{validity.component.id}"
                 )
+            _same_rule(validity, min_margin, certify)
             self._bind(validity.component.id, validity)
         elif component is not None:
             self._bind(component)
@@ -185,7 +209,8 @@ class Planner:
         Raises
         ------
         InvalidPoseError
-            Start or goal outside the grid, outside the leg limits, or singular.
+            Start or goal outside the grid, outside the leg limits, singular, too close to a
+            singularity for its aspect to be proven, or with a margin below ``min_margin``.
         DisconnectedError
             Start and goal in different aspects or components, or not in the planner's.
         NoPathFoundError
@@ -207,6 +232,8 @@ class Planner:
                 f"in component {self.component}: no singularity-free path joins them to it; "
                 "use a Planner of their component"
             )
+        self._space.validity.require_pose(start, "start")
+        self._space.validity.require_pose(goal, "goal")
         budget = {"time_limit": time_limit, "max_samples": max_samples, "smooth": smooth}
         return self._run(start, goal, **budget)
 
@@ -225,20 +252,28 @@ class Planner:
         if last is not None:
             value += space.cost(goal, last)
             waypoints = np.vstack([waypoints, np.asarray(last, np.float64)[None]])
-        path, smoothed, steps = smoothed_path(waypoints, space, spline=bool(smooth))
-        if steps is not None:
-            value = float(np.sum(steps))  # the spline's own value, step by step
-        return _result(space, search, waypoints, path, smoothed, value, self.seed)
+        path, smoothed, costs, margins = smoothed_path(waypoints, space, spline=bool(smooth))
+        if smoothed:
+            value = float(np.sum(costs))  # the spline's own value, step by step
+        return _result(space, search, waypoints, path, smoothed, value, margins, self.seed)
 
     # -- the store ---------------------------------------------------------------------------
     def save_roadmap(self) -> None:
         """Keep the roadmap in the store (``roadmap/``), for a later planner with the same
-        component, seed and objective (``load_roadmap=True``)."""
+        component, seed, objective and motion check (``certify``, ``min_margin``;
+        ``load_roadmap=True``)."""
         self._require_bound()
         stored.save_roadmap(self.workspace, self._roadmap, self._stored_name())
 
     def _stored_name(self) -> str:
-        return stored.roadmap_name(self.component, self.seed, self.objective.key)
+        validity = self._space.validity
+        return stored.roadmap_name(
+            self.component,
+            self.seed,
+            self.objective.key,
+            certified=bool(getattr(validity, "certified", True)),
+            min_margin=float(getattr(validity, "min_margin", 0.0)),
+        )
 
     def _bind(self, component: int, validity=None) -> None:
         """Read ``component`` (unless its validity is given) and start its roadmap."""
@@ -271,12 +306,15 @@ def plan(
     start,
     goal,
     *,
-    objective="clearance",
+    objective=DEFAULT_OBJECTIVE,
     seed: int | None = None,
     time_limit: float = 1.0,
     max_samples: int | None = None,
     smooth: bool = True,
+    min_margin: float = 0.0,
+    certify: bool = True,
     clearance_weight: float = DEFAULT_CLEARANCE_WEIGHT,
+    margin_weight: float = DEFAULT_MARGIN_WEIGHT,
     load_roadmap: bool = False,
     save_roadmap: bool = False,
     workers: int | None = None,
@@ -287,8 +325,10 @@ def plan(
 
     The one-call form of :class:`Planner`: a planner in the start's component, one query.
     The search checks the direct motion, then seeds a PRM* roadmap with a lattice path and
-    grows it, keeping the cheapest path under ``objective``; the path is smoothed and
-    densely re-checked.
+    grows it, keeping the cheapest path under ``objective``; the path is smoothed. Every
+    motion accepted on the way, and every step of the returned path, is certified
+    (docs/model.md 14): ``Plan.certified`` is True, and ``Plan.margin`` is a proven lower
+    bound of the singularity margin along the whole path.
 
     Parameters
     ----------
@@ -296,7 +336,7 @@ def plan(
         A workspace with complete ``evaluate``, ``label`` and ``clearance`` stages.
     start, goal : array_like, 6 values
         Poses (x, y, z, alpha, beta, gamma; radians) inside the grid, anywhere in their cells.
-    objective, seed, clearance_weight
+    objective, seed, min_margin, certify, clearance_weight, margin_weight
         As for :class:`Planner`.
     time_limit, max_samples, smooth
         As for :meth:`Planner.solve`.
@@ -314,7 +354,8 @@ def plan(
     Raises
     ------
     InvalidPoseError
-        Start or goal outside the grid, outside the leg limits, or singular.
+        Start or goal outside the grid, outside the leg limits, singular, or with a margin
+        below ``min_margin``.
     DisconnectedError
         Start and goal in different aspects or different components.
     StageMissingError
@@ -337,6 +378,12 @@ def plan(
     >>> result = sgpgrid.plan(ws, start, goal, seed=0, time_limit=0, progress=False)
     >>> bool(np.all(np.sign(result.det_b) == result.aspect))  # singularity-free
     True
+    >>> result.objective, result.certified, bool(result.margin > 0)  # proven along the path
+    ('margin', True, True)
+    >>> banded = sgpgrid.plan(ws, start, goal, min_margin=0.02, seed=0, time_limit=0,
+    ...                       progress=False)
+    >>> bool(banded.margin >= 0.02)
+    True
     >>> by_length = sgpgrid.plan(ws, start, goal, objective="length", seed=0, time_limit=0,
     ...                          progress=False)
     >>> by_length.objective, bool(np.isclose(by_length.objective_value, by_length.length))
@@ -347,7 +394,10 @@ def plan(
         workspace,
         objective=objective,
         seed=seed,
+        min_margin=min_margin,
+        certify=certify,
         clearance_weight=clearance_weight,
+        margin_weight=margin_weight,
         load_roadmap=load_roadmap,
         workers=workers,
         progress=progress,
@@ -368,10 +418,29 @@ def _seed(seed) -> int:
     return int(seed)
 
 
-def _result(space, search, waypoints, path, smoothed, value, seed) -> Plan:
+def _same_rule(validity, min_margin, certify) -> None:
+    """Refuse a ``min_margin`` or ``certify`` that contradicts the given validity's."""
+    own = (getattr(validity, "min_margin", 0.0), getattr(validity, "certified", True))
+    if min_margin is not None and min_margin != own[0]:
+        raise InputError(
+            f"min_margin {min_margin:g} given with a validity of min_margin {own[0]:g}"
+        )
+    if certify is not None and bool(certify) != own[1]:
+        raise InputError(f"certify={certify} given with a validity of certify={own[1]}")
+
+
+def _result(space, search, waypoints, path, smoothed, value, step_margins, seed) -> Plan:
     validity = space.validity
     mech = validity.mechanism
     length = float(np.sum(np.linalg.norm(np.diff(validity.to_index(path), axis=0), axis=1)))
+    certified = bool(getattr(validity, "certified", False))
+    margins = validity.margin_batch(path)
+    if not certified:
+        bound = float("nan")
+    elif step_margins.size:
+        bound = float(np.min(step_margins))
+    else:  # a single pose: its own zero-length certificate
+        bound = float(validity.motion_margin(path[0], path[0]))
     return Plan(
         path=path,
         legs=mech.ik(path),
@@ -391,4 +460,8 @@ def _result(space, search, waypoints, path, smoothed, value, seed) -> Plan:
         aspect=int(validity.aspect),
         seed=int(seed),
         history=list(search.history),
+        certified=certified,
+        margin=bound,
+        margins=margins,
+        min_margin=float(getattr(validity, "min_margin", 0.0)),
     )

@@ -1,20 +1,24 @@
-"""Path smoothing and dense validation (paper section 4.2).
+"""Path smoothing and the final check of the returned path (paper section 4.2).
 
 A roadmap path is a chain of straight, valid motions through its waypoints. It is first
 interpolated linearly with ``s`` steps per cell width (paper Eq. 13, ``s = 10``), then a
 cubic spline (scipy's ``CubicSpline``, one per coordinate, over the dense path's step index
 as the arbitrary time of the paper's figures) is laid through the two end points and ``vias``
 evenly spaced via points (9 in the paper). The spline is sampled so that no coordinate moves
-more than ``1 / samples_per_cell`` of a cell width between samples, and every sample must be
-valid (its cell in the component, legs inside their limits, det K of the component's sign),
-and so must every step between consecutive samples, as a motion (its cell walk in the
-component).
+more than ``1 / samples_per_cell`` of a cell width between samples, and every step between
+consecutive samples must be a valid motion: its cell walk in the component and, certified
+(docs/model.md section 14), every point of it with legs inside, det K of the component's
+sign and a margin of at least ``min_margin``. A step's check covers its two poses, so the
+returned path is certified pose by pose and between poses.
+
 A spline that fails is retried with twice the via points, then as a shape-preserving
 piecewise-cubic (PCHIP, which does not overshoot its via points) through the same via
-points; if none passes, the
-piecewise-linear path (whose points are the samples the motion check validated, at least
-``s`` per cell width) is returned instead, marked as not smoothed. An invalid path is never
-returned.
+points; if none passes, the piecewise-linear path is returned instead, marked as not
+smoothed. Its poses lie on the waypoint motions, which were certified whole, but in floats
+they are only within rounding of those segments, so it is checked step by step as well; in
+the (never observed) case that a step fails, the waypoint path itself, whose every motion
+the search certified, is returned. A path that fails its check is never returned.
+
 """
 
 from __future__ import annotations
@@ -31,22 +35,23 @@ VIA_POINTS = 9  # paper section 4.2.2
 ATTEMPTS = 4  # 9, 18, 36, 72 via points, then the linear path
 
 
-def path_steps(space, path: np.ndarray) -> np.ndarray | None:
-    """The cost of each step between consecutive poses of ``path``, each step as a straight
-    motion; None if a pose is invalid or a step is not a valid motion.
+def path_steps(space, path: np.ndarray):
+    """The cost and the margin's proven lower bound of each step between consecutive poses
+    of ``path``, each step as a straight motion: ``(costs, margins)``; None if a step is not
+    a valid motion (or the path is a single invalid pose).
 
     ``space`` is a :class:`~sgpgrid.planning.space.PlanningSpace` (costs under its objective)
     or a :class:`~sgpgrid.planning.Validity` (costs are lengths in cell widths).
     """
-    if not np.all(space.is_valid_batch(path)):
-        return None
-    m = path.shape[0]
-    steps = space.check_edges(path, np.arange(m - 1), np.arange(1, m))
-    return steps if np.all(np.isfinite(steps)) else None
+    if path.shape[0] < 2:  # no motion: the pose alone
+        ok = bool(np.all(space.is_valid_batch(path)))
+        return (np.zeros(0), np.zeros(0)) if ok else None
+    costs, margins = space.check_path(path)
+    return (costs, margins) if np.all(np.isfinite(costs)) else None
 
 
 def path_valid(space, path: np.ndarray) -> bool:
-    """Every pose valid and every step between consecutive poses a valid motion."""
+    """Every step between consecutive poses a valid motion (so every pose valid)."""
     return path_steps(space, path) is not None
 
 
@@ -82,8 +87,8 @@ def smooth(waypoints, space, *, vias: int = VIA_POINTS, steps_per_cell: float = 
         Start, roadmap nodes, goal: consecutive pairs are valid motions.
     space
         A :class:`~sgpgrid.planning.Validity` or a
-        :class:`~sgpgrid.planning.space.PlanningSpace` (its ``is_valid_batch``,
-        ``check_edges``, the component's ``spacing`` and ``samples_per_cell`` are used).
+        :class:`~sgpgrid.planning.space.PlanningSpace` (its ``check_path``, the
+        component's ``spacing`` and ``samples_per_cell`` are used).
     vias : int
         Via points of the first spline (more on retries).
     steps_per_cell : float
@@ -92,11 +97,12 @@ def smooth(waypoints, space, *, vias: int = VIA_POINTS, steps_per_cell: float = 
     Returns
     -------
     path : (m, 6) ndarray
-        Dense, validated poses from start to goal (both exact).
+        Dense poses from start to goal (both exact), every step a valid motion.
     smoothed : bool
-        False if no spline passed and ``path`` is the piecewise-linear path.
+        False if no spline passed and ``path`` is the piecewise-linear path (or, if even
+        that failed its check, the waypoints).
     """
-    path, smoothed, _ = smoothed_path(waypoints, space, vias=vias, steps_per_cell=steps_per_cell)
+    path, smoothed, _, _ = smoothed_path(waypoints, space, vias=vias, steps_per_cell=steps_per_cell)
     return path, smoothed
 
 
@@ -108,11 +114,18 @@ def smoothed_path(
     steps_per_cell: float = STEPS_PER_CELL,
     spline: bool = True,
 ):
-    """:func:`smooth`, and the cost of each step of a spline path (None for the linear path,
-    whose cost is its waypoint path's); ``spline=False`` returns the linear path at once."""
+    """:func:`smooth`, with each step's cost and margin bound: ``(path, smoothed, costs,
+    margins)``; ``spline=False`` goes to the linear path at once.
+
+    Raises
+    ------
+    NoPathFoundError
+        If even the waypoint path fails its check (a bug: its motions were checked).
+    """
+    waypoints = np.asarray(waypoints, np.float64)
     spacing = space.component.spacing
     per_cell = space.samples_per_cell
-    dense = linear_path(np.asarray(waypoints, np.float64), spacing, steps_per_cell)
+    dense = linear_path(waypoints, spacing, steps_per_cell)
     count = dense.shape[0]
     for kind in (CubicSpline, PchipInterpolator) if spline else ():
         for attempt in range(ATTEMPTS):
@@ -125,12 +138,12 @@ def smoothed_path(
             path[0], path[-1] = dense[0], dense[-1]
             steps = path_steps(space, path)
             if steps is not None:
-                return path, True, steps
-    # The linear path's points are the very samples the motion check validated (the same
-    # ceil(s L) + 1 points per segment), so it passes; checked again all the same.
-    if not np.all(space.is_valid_batch(dense)):
-        raise NoPathFoundError(
-            "the piecewise-linear path failed its dense re-check; this is a bug in the "
-            "motion validator, please report it with the query"
-        )
-    return dense, False, None
+                return path, True, *steps
+    for path in (dense, waypoints):
+        steps = path_steps(space, path)
+        if steps is not None:
+            return path, False, *steps
+    raise NoPathFoundError(
+        "the waypoint path failed its final check; this is a bug in the motion validator, "
+        "please report it with the query"
+    )

@@ -50,8 +50,20 @@ class PlanningSpace:
         return self.validity.samples_per_cell
 
     @property
-    def state_rule(self) -> tuple:
-        return self.validity.state_rule
+    def certified(self) -> bool:
+        return self.validity.certified
+
+    @property
+    def min_margin(self) -> float:
+        return self.validity.min_margin
+
+    @property
+    def motion_rule(self) -> tuple:
+        return self.validity.motion_rule
+
+    @property
+    def geometry(self) -> tuple:
+        return self.validity.geometry
 
     def is_valid(self, pose) -> bool:
         return self.validity.is_valid(pose)
@@ -61,6 +73,9 @@ class PlanningSpace:
 
     def motion_valid(self, a, b) -> bool:
         return self.validity.motion_valid(a, b)
+
+    def margin_batch(self, poses) -> np.ndarray:
+        return self.validity.margin_batch(poses)
 
     def cell_poses(self, positions) -> np.ndarray:
         return self.validity.cell_poses(positions)
@@ -76,6 +91,11 @@ class PlanningSpace:
     def check_edges(self, nodes, first, second) -> np.ndarray:
         """:meth:`cost` of every motion ``nodes[first[e]] -> nodes[second[e]]`` (one batch)."""
         return self.validity.check_edges(nodes, first, second, self.weights)
+
+    def check_path(self, path):
+        """The cost (under the objective) and the margin's proven lower bound of each step
+        ``path[i] -> path[i + 1]``: ``(costs, margins)``."""
+        return self.validity.check_path(path, self.weights)
 
     def motion_check_arguments(self) -> tuple:
         """The motion check's kernel arguments after the two poses (with these weights)."""

@@ -22,9 +22,14 @@ ROADMAP_GROUP = "roadmap"
 FIELDS = ("positions", "tried", "first", "second", "costs")
 
 
-def roadmap_name(component: int, seed: int, objective_key: str) -> str:
-    """The store group of the roadmap of (component, seed, objective)."""
-    return f"{ROADMAP_GROUP}/component{int(component)}_seed{int(seed)}_{objective_key}"
+def roadmap_name(
+    component: int, seed: int, objective_key: str, certified: bool = True, min_margin: float = 0.0
+) -> str:
+    """The store group of the roadmap of (component, seed, objective, motion check): its
+    edges were accepted by the certified check with ``min_margin`` (or by the sampled one),
+    so a planner with another check never takes them up."""
+    check = f"certified_m{min_margin:g}" if certified else "sampled"
+    return f"{ROADMAP_GROUP}/component{int(component)}_seed{int(seed)}_{objective_key}_{check}"
 
 
 def save_roadmap(workspace, roadmap: Roadmap, name: str) -> None:

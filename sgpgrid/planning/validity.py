@@ -5,27 +5,43 @@ object: :class:`Validity` is built from a workspace once (it reads the component
 clearance from the store) and then answers from memory through jitted kernels. It knows no
 objective: a motion's cost is the integral of per-cell weights the caller passes
 (:mod:`sgpgrid.planning.objective` makes them), computed in the same pass as the check.
+
+Every motion it accepts is certified (docs/model.md section 14): the grid guides (the cell
+walk must stay in the component), the certificate decides
+(:mod:`sgpgrid.planning._kernels.motion`).
 """
 
 from __future__ import annotations
 
+import math
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
+from sgpgrid._jit import num_threads
 from sgpgrid.errors import InputError, InvalidPoseError
+from sgpgrid.model._kernels import certify as _certify
+from sgpgrid.model.certify import DEFAULT_MAX_BOXES, motion_arrays
 from sgpgrid.planning._kernels import motion as _k
 from sgpgrid.planning.checks import as_workspace
 from sgpgrid.planning.component import ComponentCells, load_component
 
 DEFAULT_SAMPLES_PER_CELL = 10
+MARGIN_BATCH = 1 << 16  # cell nodes per margin call: bounds the poses in memory
+SERIAL_BELOW = 64  # batches of fewer rows run in the calling thread (a hand-off costs more)
+BLOCKS_PER_THREAD = 4  # the rows of a batch in blocks: balances motions of unequal cost
+MIN_BLOCK = 16
 
 
 class Validity:
     """Validity checker and motion validator of one component of a workspace.
 
-    A pose is valid when it lies in one of the component's cells, every leg is strictly
-    inside its limits and det K has the component's sign; a straight motion is valid when
-    its cell walk stays in the component and the pose rule holds at dense samples of it
-    (docs/model.md sections 4 and 9).
+    A pose is valid when it lies in one of the component's cells and the certified check
+    proves, at the pose, every leg strictly inside its limits, det K of the component's sign
+    and a margin of at least ``min_margin``. A straight motion is valid when its cell walk
+    stays in the component and the certified motion check proves the same for every point of
+    it (docs/model.md sections 9 and 14); a motion the check cannot decide is invalid.
 
     Parameters
     ----------
@@ -34,8 +50,18 @@ class Validity:
     component : int
         The component id (see :attr:`~sgpgrid.workspace.workspace.Workspace.components`;
         1 is the largest).
+    min_margin : float
+        Accept only poses and motions whose margin (``1 / ||K_n^-1||``, docs/model.md 14.1)
+        is proven at least this: a band kept clear around every singularity (0: regular
+        suffices).
+    certify : bool
+        False replaces the certificate by the sampled check (the state rule at
+        ``ceil(samples_per_cell * L) + 1`` poses of a motion ``L`` cells long): faster, but
+        a sliver of the other aspect between samples goes unseen, and plans made with it
+        say ``certified = False``. It takes no ``min_margin``.
     samples_per_cell : float
-        Dense samples of the continuous check per cell width crossed (at least 10).
+        Poses per cell width of the sampled check, and of the planner's returned paths (at
+        least 10).
     workers, progress, client
         Threads, a progress bar, or a Dask client for reading the component from the store.
 
@@ -44,7 +70,8 @@ class Validity:
     StageMissingError
         If a stage planning needs is missing (the message names the command).
     InputError
-        If the component does not exist or ``samples_per_cell`` is below 10.
+        If the component does not exist, ``samples_per_cell`` is below 10, ``min_margin`` is
+        not finite and >= 0, or ``min_margin`` is given with ``certify=False``.
 
     Examples
     --------
@@ -55,13 +82,15 @@ class Validity:
     ...     sgpgrid.Mechanism.paper(), grid, tempfile.mkdtemp() + "/ws.zarr",
     ...     stages=("label", "clearance"), progress=False)
     >>> validity = sgpgrid.Validity(ws, ws.largest_component(1), progress=False)
-    >>> validity.aspect
-    1
+    >>> validity.aspect, validity.certified
+    (1, True)
     >>> a, b = validity.cell_poses([0, 1])  # the nodes of two cells of the component
     >>> bool(validity.is_valid(a)), bool(validity.is_valid([0.0] * 6))
     (True, False)
     >>> bool(validity.motion_valid(a, a)), float(validity.clearance(a)) >= 1
     (True, True)
+    >>> bool(0 < validity.motion_margin(a, b) <= validity.margin_batch([a, b]).min())
+    True
     """
 
     def __init__(
@@ -69,6 +98,8 @@ class Validity:
         workspace,
         component: int,
         *,
+        min_margin: float = 0.0,
+        certify: bool = True,
         samples_per_cell: float = DEFAULT_SAMPLES_PER_CELL,
         workers: int | None = None,
         progress: bool = True,
@@ -79,17 +110,31 @@ class Validity:
             raise InvalidPoseError("planning needs a 6-axis grid (x, y, z and three angles)")
         if isinstance(samples_per_cell, bool) or not samples_per_cell >= DEFAULT_SAMPLES_PER_CELL:
             raise InputError(f"samples_per_cell must be at least 10, got {samples_per_cell!r}")
+        self.min_margin = check_min_margin(min_margin)
+        if not isinstance(certify, (bool, np.bool_)):
+            raise InputError(f"certify must be True or False, got {certify!r}")
+        if not certify and self.min_margin > 0:
+            raise InputError("min_margin needs the certified check: give certify=True")
         self.component: ComponentCells = load_component(
             workspace, component, workers=workers, progress=progress, client=client
         )
         self.grid = workspace.grid
         self.mechanism = workspace.mechanism
         self.samples_per_cell = float(samples_per_cell)
+        self.certified = bool(certify)
         m = self.mechanism
-        self._kinematics = (m.base, m.platform, m.leg_min, m.leg_max)
         c = self.component
+        self._geo, self._lim = motion_arrays(m)
+        kinematics = (m.base, m.platform, float(m.leg_min), float(m.leg_max))
         self._geometry = (c.lower, c.spacing, c.shape, c.cells)
+        self._rule = (
+            int(self.aspect), self.certified, self._geo, self._lim, self.min_margin,
+            int(DEFAULT_MAX_BOXES), int(_certify.DEFAULT_METHOD), kinematics,
+            self.samples_per_cell,
+        )  # fmt: skip
+        self._local = threading.local()  # one certificate scratch per calling thread
         self._unit_weights = None
+        self._cell_margins = None
         self._weights: dict = {}  # objective key -> its cell weights
         self.lower = np.asarray(self.grid.lower)
         self.upper = np.asarray(self.grid.upper)
@@ -106,6 +151,19 @@ class Validity:
             self._unit_weights = np.ones(len(self.component), np.float32)
         return self._unit_weights
 
+    @property
+    def cell_margins(self) -> np.ndarray:
+        """The margin at the node of each cell of the component (float32; computed once, in
+        floats: a guide for objectives, not a proof)."""
+        if self._cell_margins is None:
+            n = len(self.component)
+            out = np.empty(n, np.float32)
+            for lo in range(0, n, MARGIN_BATCH):
+                hi = min(n, lo + MARGIN_BATCH)
+                out[lo:hi] = self.margin_batch(self.cell_poses(np.arange(lo, hi)))
+            self._cell_margins = out
+        return self._cell_margins
+
     def cell_weights(self, objective) -> np.ndarray:
         """``objective``'s weight of each cell of the component (float32), computed once per
         objective (by its ``key``) and kept: planners of one validity share them."""
@@ -117,32 +175,91 @@ class Validity:
         return self._weights[key]
 
     @property
-    def state_rule(self) -> tuple:
-        """``(lower, spacing, kinematics, aspect, samples_per_cell)``: the arguments of the
-        continuous check for kernels (kinematics is ``(base, platform, leg_min, leg_max)``)."""
-        c = self.component
-        return c.lower, c.spacing, self._kinematics, self.aspect, self.samples_per_cell
+    def motion_rule(self) -> tuple:
+        """The rule of the motion check for kernels: ``(aspect, certified, geo, lim,
+        min_margin, max_boxes, method, kinematics, samples_per_cell)``
+        (:mod:`sgpgrid.planning._kernels.motion`)."""
+        return self._rule
+
+    @property
+    def geometry(self) -> tuple:
+        """``(lower, spacing, shape, cells)``: the grid and the component's cells, for
+        kernels."""
+        return self._geometry
 
     def motion_check_arguments(self, weights=None) -> tuple:
         """The arguments after the two poses of the motion check's kernel
-        (:func:`~sgpgrid.planning._kernels.motion.edge_check`):
-        ``(lower, spacing, shape, cells, weights, kinematics, aspect, samples_per_cell)``.
+        (:func:`~sgpgrid.planning._kernels.motion.edge_check`, without the scratch):
+        ``(geometry, weights, rule)``.
 
         Without ``weights`` the clearance stands in: any finite per-cell values serve a
         check that only asks whether the cost is finite, and it allocates nothing.
         """
         weights = self.component.clearance if weights is None else weights
-        return (*self._geometry, weights, self._kinematics, self.aspect, self.samples_per_cell)
+        return (self._geometry, weights, self._rule)
+
+    def _scratch(self):
+        """The calling thread's certificate scratch (made on its first use)."""
+        scratch = getattr(self._local, "scratch", None)
+        if scratch is None:
+            scratch = self._local.scratch = _certify.new_scratch(self._rule[5])
+        return scratch
+
+    def _in_blocks(self, n: int, work) -> None:
+        """Run ``work(lo, hi, scratch)`` over the rows ``[0, n)``: in blocks on the thread
+        pool (the kernels release the GIL), each with its thread's scratch, or at once in
+        the calling thread for a small batch."""
+        threads = num_threads()
+        if n < SERIAL_BELOW or threads < 2:
+            work(0, n, self._scratch())
+            return
+        blocks = max(1, min(BLOCKS_PER_THREAD * threads, n // MIN_BLOCK))
+        pool = _pool(threads)
+        jobs = [
+            pool.submit(self._block, work, b * n // blocks, (b + 1) * n // blocks)
+            for b in range(blocks)
+        ]
+        for job in jobs:
+            job.result()
+
+    def _block(self, work, lo: int, hi: int) -> None:
+        work(lo, hi, self._scratch())
 
     # -- states ------------------------------------------------------------------------------
     def is_valid(self, pose) -> bool:
-        """Whether ``pose`` (6 values, radians) lies in the component and in its aspect."""
-        return bool(self.is_valid_batch(_pose(pose).reshape(1, 6))[0])
+        """Whether ``pose`` (6 values, radians) lies in the component and the check proves
+        its legs inside, its aspect the component's and its margin at least ``min_margin``."""
+        return bool(_k.pose_valid(_pose(pose), self._geometry, self._rule, self._scratch()))
 
     def is_valid_batch(self, poses) -> np.ndarray:
         """:meth:`is_valid` of each row of ``poses`` (n x 6), as a boolean array."""
         poses = _poses(poses)
-        return _k.poses_valid(poses, *self._geometry, self._kinematics, self.aspect)
+        out = np.empty(poses.shape[0], np.bool_)
+
+        def work(lo, hi, scratch):
+            _k.poses_serial(poses[lo:hi], self._geometry, self._rule, scratch, out[lo:hi])
+
+        self._in_blocks(poses.shape[0], work)
+        return out
+
+    def require_pose(self, pose, name: str) -> None:
+        """Raise :class:`~sgpgrid.errors.InvalidPoseError` unless the check proves ``pose``'s
+        legs inside, its aspect the component's and its margin at least ``min_margin`` (its
+        cell is not looked at: the planner names a wrong cell on its own)."""
+        pose = _pose(pose)
+        if _k.rule_holds(pose, pose, self.component.spacing, self._rule, self._scratch())[0]:
+            return
+        value = self.margin(pose)
+        if self.min_margin > 0:
+            raise InvalidPoseError(
+                f"{name}: its singularity margin {value:.4g} is not proven at least "
+                f"min_margin = {self.min_margin:g}: it lies inside the band kept clear of "
+                "singularities; move it away from the singularity or lower min_margin"
+            )
+        raise InvalidPoseError(
+            f"{name} is too close to a singularity (margin {value:.3g}) for its aspect to be "
+            "proven: move it away from the singularity"
+        )
 
     def clearance(self, poses) -> np.ndarray | float:
         """Clearance (cell widths) of the cell holding each pose; NaN outside the component."""
@@ -151,9 +268,27 @@ class Validity:
         _k.cell_values(arr, *self._geometry, self.component.clearance, out)
         return float(out[0]) if np.ndim(poses) == 1 else out
 
+    def margin(self, pose) -> float:
+        """The margin ``1 / ||K_n^-1||_inf`` at ``pose`` (docs/model.md 14.1; in floats, 0 at
+        a singularity): unit-free, the same at any grid resolution."""
+        return float(self.margin_batch(_pose(pose).reshape(1, 6))[0])
+
+    def margin_batch(self, poses) -> np.ndarray:
+        """:meth:`margin` of each row of ``poses`` (n x 6)."""
+        poses = _poses(poses)
+        out = np.empty((poses.shape[0], 4))
+
+        def work(lo, hi, _):
+            _certify.margin_serial(poses[lo:hi], self._geo, self._lim, out[lo:hi])
+
+        self._in_blocks(poses.shape[0], work)
+        return out[:, 0].copy()
+
     # -- motions -----------------------------------------------------------------------------
     def motion_valid(self, a, b) -> bool:
-        """Whether the straight motion ``a -> b`` stays in the component and its aspect."""
+        """Whether the straight motion ``a -> b`` stays in the component, and the check proves
+        its legs inside, its aspect the component's and its margin at least ``min_margin``
+        everywhere along it."""
         return bool(np.isfinite(self.cost(a, b, self.component.clearance)))
 
     def motion_valid_batch(self, starts, ends) -> np.ndarray:
@@ -166,19 +301,47 @@ class Validity:
         costs = self.check_edges(nodes, np.arange(n), np.arange(n, 2 * n), self.component.clearance)
         return np.isfinite(costs)
 
+    def motion_margin(self, a, b) -> float:
+        """The proven lower bound of the margin along the motion ``a -> b`` (0 if the motion
+        is invalid; NaN with ``certify=False``, which proves nothing)."""
+        arguments = self.motion_check_arguments()
+        return float(_k.edge_check(_pose(a), _pose(b), *arguments, self._scratch())[1])
+
     def cost(self, a, b, weights=None) -> float:
         """Cost of the motion ``a -> b``: the integral of ``weights`` (one per component cell;
         default 1, so the length in cell widths) along it; inf if the motion is invalid."""
         arguments = self.motion_check_arguments(self._weights_or_unit(weights))
-        return float(_k.edge_check(_pose(a), _pose(b), *arguments))
+        return float(_k.edge_check(_pose(a), _pose(b), *arguments, self._scratch())[0])
 
     def check_edges(self, nodes, first, second, weights=None) -> np.ndarray:
         """:meth:`cost` of every motion ``nodes[first[e]] -> nodes[second[e]]`` (parallel)."""
+        return self.check_edge_margins(nodes, first, second, weights)[0]
+
+    def check_edge_margins(self, nodes, first, second, weights=None):
+        """:meth:`check_edges` and :meth:`motion_margin` of every motion: ``(costs,
+        margins)``."""
         nodes = _poses(nodes)
         first = np.ascontiguousarray(first, np.int64)
         second = np.ascontiguousarray(second, np.int64)
-        arguments = self.motion_check_arguments(self._weights_or_unit(weights))
-        return _k.edges_check(nodes, first, second, *arguments)
+        if first.size == 0:
+            return np.zeros(0), np.zeros(0)
+        geometry, weights, rule = self.motion_check_arguments(self._weights_or_unit(weights))
+        n = first.size
+        costs, margins = np.empty(n), np.empty(n)
+
+        def work(lo, hi, scratch):
+            _k.edges_serial(nodes, first[lo:hi], second[lo:hi], geometry, weights, rule,
+                            scratch, costs[lo:hi], margins[lo:hi])  # fmt: skip
+
+        self._in_blocks(n, work)
+        return costs, margins
+
+    def check_path(self, path, weights=None):
+        """The cost and the margin's proven lower bound of each step ``path[i] -> path[i +
+        1]`` as a motion: ``(costs, margins)`` (inf and 0 for an invalid step)."""
+        path = _poses(path)
+        m = path.shape[0]
+        return self.check_edge_margins(path, np.arange(m - 1), np.arange(1, m), weights)
 
     def _weights_or_unit(self, weights) -> np.ndarray:
         if weights is None:
@@ -211,6 +374,33 @@ class Validity:
         cells = self.component.cells
         i = int(np.searchsorted(cells, flat))
         return i < cells.size and int(cells[i]) == int(flat)
+
+
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+_POOLS_LOCK = threading.Lock()
+
+
+def _pool(threads: int) -> ThreadPoolExecutor:
+    """The process's pool of ``threads`` threads for the check's batches (made once)."""
+    with _POOLS_LOCK:
+        if threads not in _POOLS:
+            _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="sgpgrid-check")
+        return _POOLS[threads]
+
+
+def check_min_margin(value) -> float:
+    """``min_margin`` as a float, validated (finite and >= 0).
+
+    Raises
+    ------
+    InputError
+        Otherwise.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"min_margin must be a number, got {value!r}")
+    if not (math.isfinite(value) and value >= 0):
+        raise InputError(f"min_margin must be finite and >= 0, got {value!r}")
+    return float(value)
 
 
 def _pose(pose) -> np.ndarray:

@@ -28,6 +28,12 @@ def test_the_plan_section_in_degrees_becomes_radians():
     assert config.plan.goal[:3] == (-0.6, 0.6, 0.9)
     assert (config.plan.seed, config.plan.objective, config.plan.time_limit) == (3, "length", 1.0)
     assert config.stages[-1] == "plan"  # a plan section adds the stage by default
+    assert (config.plan.min_margin, config.plan.margin_weight) == (0.0, 0.3)
+    banded = config_from_dict(
+        _config(plan={"start": P1, "goal": P2, "min_margin": 0.05}, assembly={"pose": P1})
+    )
+    assert (banded.plan.min_margin, banded.plan.objective) == (0.05, "margin")  # the default
+    assert (banded.assembly.min_margin, banded.assembly.objective) == (0.0, "margin")
 
 
 def test_the_assembly_section_defaults_to_the_nearest_mode():
@@ -45,8 +51,12 @@ def test_the_assembly_section_defaults_to_the_nearest_mode():
         ({"plan": {"start": P1, "goal": P2, "time_limit": -1}}, r"plan\.time_limit: must be >= 0"),
         (
             {"plan": {"start": P1, "goal": P2, "objective": "yes"}},
-            r"plan\.objective: must be one of \['clearance', 'length'\], got 'yes'",
+            r"plan\.objective: must be one of \['margin', 'clearance', 'length'\], got 'yes'",
         ),
+        ({"plan": {"start": P1, "goal": P2, "min_margin": -0.1}}, r"plan\.min_margin: must be >="),
+        ({"plan": {"start": P1, "goal": P2, "min_margin": "x"}}, r"plan\.min_margin: must be a"),
+        ({"plan": {"start": P1, "goal": P2, "margin_weight": -1}}, r"plan\.margin_weight: must"),
+        ({"assembly": {"pose": P1, "min_margin": -1}}, r"assembly\.min_margin: must be >= 0"),
         (
             {"plan": {"start": P1, "goal": P2, "cost": True}},
             r"plan\.cost: unknown key; allowed here: .*'objective'",

@@ -35,6 +35,9 @@ def a_plan(**changes) -> Plan:
         "component": 2,
         "aspect": -1,
         "seed": 0,
+        "certified": True,
+        "margin": 0.0123,
+        "margins": np.array([0.3, 0.2, 0.0201, 0.1, 0.4]),
     }
     fields.update(changes)
     return Plan(**fields)
@@ -47,9 +50,14 @@ def test_the_rows_say_what_the_plan_found():
         ("length", "12.35 cell widths (5 points, 1 via points)"),
         ("objective", "clearance = 20.12 (length plus the clearance penalty)"),
         ("min clearance", "1.25 cell widths"),
+        ("margin", ">= 0.0123 along the whole path, certified (smallest at a pose 0.0201)"),
         ("smoothed", "yes (cubic spline)"),
         ("component", "2 (negative aspect)"),
     ]
+    rows = dict(plan_rows(a_plan(min_margin=0.01)))
+    assert rows["margin"].endswith("(smallest at a pose 0.0201, required >= 0.01)")
+    rows = dict(plan_rows(a_plan(certified=False, margin=math.nan)))
+    assert rows["margin"] == "not certified (sampled motion checks); smallest at a pose 0.0201"
     rows = dict(plan_rows(a_plan(objective="length", smoothed=False, first_path_samples=0)))
     assert rows["objective"] == "length = 20.12 (length alone)"
     assert rows["smoothed"] == "no (the piecewise-linear path)"
@@ -62,7 +70,7 @@ def test_the_plan_summary_lists_the_files_under_their_directory(tmp_path):
     assert lines[0] == "plan of 'q': a singularity-free path from start to goal"
     assert lines[1] == "  first path      42.1 ms, after 17 samples"
     assert lines[-1] == f"  written to      {tmp_path}: plan.csv, plan.json"
-    assert len(lines) == 1 + 7 + 1
+    assert len(lines) == 1 + 8 + 1
 
 
 def test_the_assembly_summary_counts_the_modes_and_shows_the_mode_reached(tmp_path):
@@ -94,8 +102,10 @@ def test_sgpgrid_plan_prints_the_figures_of_the_plan_it_wrote(plan_run):
     assert rows["total time"].endswith(f", {written['samples']:,} samples")
     assert rows["length"].startswith(f"{written['length']:.4g} cell widths ")
     assert f"({written['points']:,} points, {written['via_points']:,} via points)" in rows["length"]
-    assert rows["objective"].startswith(f"clearance = {written['objective_value']:.4g} ")
+    assert rows["objective"].startswith(f"margin = {written['objective_value']:.4g} ")
     assert rows["min clearance"] == f"{written['min_clearance']:.3g} cell widths"
+    assert written["certified"] is True and 0 < written["margin"] <= written["min_pose_margin"]
+    assert rows["margin"].startswith(f">= {written['margin']:.3g} along the whole path, cert")
     assert rows["smoothed"].startswith("yes" if written["smoothed"] else "no")
     assert rows["component"].startswith(f"{written['component']} (")
     names = rows["written to"].split(": ", 1)[1].split(", ")
@@ -114,4 +124,4 @@ def test_the_objective_option_replaces_the_configs(plan_run, capsys):
     written = json.loads((config.parent / "out" / "plan.json").read_text())
     assert written["objective"] == "length"
     assert written["objective_value"] == pytest.approx(written["length"])
-    assert "plan_costing.png" not in out  # Fig. 9 compares against length: nothing to add
+    assert "plan_costing.png" in out  # Fig. 9 compares every objective, whichever is chosen

@@ -54,3 +54,20 @@ def component_poses(eq17):
         poses = validity.cell_poses(rng.integers(0, len(validity.component), 200))
         found[aspect] = (component, poses[validity.is_valid_batch(poses)])
     return found
+
+
+def assert_certified(plan, mechanism):
+    """Every step of ``plan.path`` is a certified motion of the plan's aspect, checked here
+    independently by :func:`sgpgrid.model.certify.certify_motions` (with the plan's
+    ``min_margin``), and the plan's margin figures are what those certificates and the
+    pointwise margin say."""
+    from sgpgrid.model.certify import CERTIFIED, certify_motions, margin
+
+    assert plan.certified
+    path = plan.path
+    results = certify_motions(mechanism, path[:-1], path[1:], min_margin=plan.min_margin)
+    assert np.all(results.outcome == CERTIFIED), results.reason[results.outcome != CERTIFIED]
+    assert np.all(results.sign == plan.aspect)
+    assert plan.margin == results.margin.min()  # the smallest of the steps' proven bounds
+    assert plan.min_margin <= plan.margin <= plan.margins.min()
+    np.testing.assert_array_equal(plan.margins, margin(mechanism, path))

@@ -2,11 +2,13 @@
 
 import numpy as np
 import pytest
+from conftest import assert_certified
 from reference import ik as reference_ik
 from reference import state as reference_state
 
 from sgpgrid import paper
 from sgpgrid.errors import InvalidPoseError, NoAssemblyModeError
+from sgpgrid.model.certify import margin
 from sgpgrid.planning import assembly_modes, plan_assembly_change
 
 # the 21^6 grid: pointless without the JIT, so not in `make coverage`
@@ -40,6 +42,19 @@ def test_px1_to_px2_keeps_the_legs_and_the_negative_aspect(eq17, seed):
     for pose in np.vstack([result.path, mids]):  # negative throughout (numpy reference)
         assert reference_state(m.base, m.platform, m.leg_min, m.leg_max, pose) == -1
     assert np.abs(np.diff(result.path, axis=0) / eq17.grid.spacing).max() <= 0.1 + 1e-9
+    assert_certified(result, m)
+
+
+def test_an_assembly_change_keeps_the_min_margin_and_refuses_a_pose_inside_it(eq17):
+    m = eq17.mechanism
+    px1 = np.array(paper.PX1)
+    ends = min(float(margin(m, px1)), float(margin(m, paper.PX2)))
+    band = 0.5 * ends
+    result = plan_assembly_change(eq17, px1, min_margin=band, seed=0, time_limit=0, progress=False)
+    assert result.min_margin == band and result.margin >= band
+    assert_certified(result, m)  # every step proven at least `band` from any singularity
+    with pytest.raises(InvalidPoseError, match=r"pose: its singularity margin [\d.]+ is not"):
+        plan_assembly_change(eq17, px1, min_margin=1.01 * float(margin(m, px1)), progress=False)
 
 
 def test_an_explicit_target_that_is_not_a_mode_is_refused(eq17):

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import store_with_state
+from conftest import assert_certified, store_with_state
 
 import sgpgrid
 from sgpgrid.planning import Validity, plan
@@ -29,12 +29,15 @@ def _corridor(eq17):
             1,
             np.zeros(0, np.int64),
             out,
-            *validity.state_rule,
+            validity.component.lower,
+            validity.component.spacing,
+            validity.motion_rule,
+            True,
         )
         if n < 25:
             continue
         poses = validity.cell_poses(out[:n])
-        # the search takes only valid steps between cell nodes
+        # the search takes only valid (certified) steps between cell nodes
         assert all(validity.motion_valid(p, q) for p, q in zip(poses[:-1], poses[1:], strict=True))
         return cells[out[:n]], poses
     raise AssertionError("no usable corridor found")
@@ -56,3 +59,4 @@ def test_the_planner_crosses_a_one_cell_corridor(eq17, tmp_path):
     cells = np.ravel_multi_index(tuple(index.astype(np.int64).T), ws.grid.shape)
     assert np.mean([c in inside for c in cells.tolist()]) > 0.99
     assert Validity(ws, 1, progress=False).is_valid_batch(result.path).all()
+    assert_certified(result, ws.mechanism)

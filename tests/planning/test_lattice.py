@@ -6,9 +6,22 @@ from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, shortest_path
 
+import sgpgrid
+from sgpgrid.model.certify import motion_arrays
 from sgpgrid.planning._kernels.lattice import lattice_path
 
-NO_RULE = (np.zeros(0), np.zeros(0), (np.zeros((1, 3)),) * 2 + (0.0, 0.0), 1, -1.0)
+
+def _no_rule():
+    """Node placement and a motion rule of the right types, with ``check=False`` (no step is
+    checked: the search is the plain lattice A*)."""
+    m = sgpgrid.Mechanism.paper()
+    geo, lim = motion_arrays(m)
+    kinematics = (m.base, m.platform, float(m.leg_min), float(m.leg_max))
+    rule = (1, True, geo, lim, 0.0, 1, 1, kinematics, 10.0)
+    return np.zeros(0), np.zeros(0), rule, False
+
+
+NO_RULE = _no_rule()
 
 
 def _face_graph(cells, shape, blocked_fraction, rng):

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import assert_certified
 from reference import state as reference_state
 
 import sgpgrid
@@ -32,6 +33,7 @@ def _check_path(ws, result, start, goal):
     np.testing.assert_allclose(result.legs, m.ik(path))
     assert np.all(np.sign(result.det_b) == result.aspect)
     assert result.clearance.min() >= 1.0
+    assert_certified(result, m)  # and between the poses, proven
 
 
 @pytest.mark.parametrize("aspect", [1, -1])
@@ -189,12 +191,25 @@ def test_a_store_without_clearance_names_the_command(tmp_path):
         plan(ws, paper.P1, paper.P2)
 
 
-def test_results_written_as_csv_and_json(eq17, tmp_path):
-    result = plan(eq17, paper.P1, paper.P2, time_limit=0)
+@pytest.mark.parametrize("certify", [True, False])
+def test_results_written_as_csv_and_json(eq17, tmp_path, certify):
+    result = plan(eq17, paper.P1, paper.P2, time_limit=0, certify=certify)
+    assert result.certified == certify
     result.to_csv(tmp_path / "plan.csv")
     rows = np.loadtxt(tmp_path / "plan.csv", delimiter=",", skiprows=1)
     np.testing.assert_array_equal(rows[:, 1:7], result.path)
     np.testing.assert_array_equal(rows[:, 7:13], result.legs)
+    np.testing.assert_array_equal(rows[:, 15], result.margins)
+    assert np.all(rows[:, 16] == int(certify))  # the file says whether it is certified
+    header = (tmp_path / "plan.csv").read_text().splitlines()[0].split(",")
+    assert header[-3:] == ["clearance", "margin", "certified"]
     data = json.loads(result.to_json(tmp_path / "plan.json").read_text())
     assert data["smoothed"] == result.smoothed
+    assert data["certified"] is certify
     np.testing.assert_array_equal(np.array(data["path"]), result.path)
+    np.testing.assert_array_equal(np.array(data["margins"]), result.margins)
+    if certify:
+        assert_certified(result, eq17.mechanism)
+        assert data["margin"] == result.margin > 0
+    else:  # the sampled check proves nothing: no certified bound
+        assert np.isnan(result.margin) and np.isnan(data["margin"])

@@ -5,11 +5,13 @@ import math
 
 import numpy as np
 import pytest
+from conftest import assert_certified
 from reference import state as reference_state
 
 import sgpgrid
 from sgpgrid import paper
 from sgpgrid.errors import DisconnectedError, InputError, InvalidPoseError, SgpgridError
+from sgpgrid.model.certify import margin as model_margin
 from sgpgrid.planning import Plan, Planner, Roadmap, Validity, plan, plan_assembly_change, smooth
 from sgpgrid.planning.smoothing import path_valid
 from sgpgrid.stages.clearance import clearance
@@ -60,6 +62,14 @@ def _clearance_weights(validity, weight=2.0):
     return (1.0 + weight / np.maximum(validity.component.clearance, 1.0)).astype(np.float32)
 
 
+def _margin_weights(validity, weight=0.3):
+    """The margin objective's per-cell cost ``1 + w / margin(node)``, computed here from the
+    model's margin at each cell's node (the default objective, weight 0.3)."""
+    nodes = validity.cell_poses(np.arange(len(validity.component)))
+    margins = model_margin(validity.mechanism, nodes).astype(np.float32)
+    return (1.0 + weight / np.maximum(margins, 1e-6)).astype(np.float32)
+
+
 def test_paths_between_cells_of_the_largest_component(small, largest):
     validity, poses = largest
     assert poses.shape[0] >= 6
@@ -70,10 +80,11 @@ def test_paths_between_cells_of_the_largest_component(small, largest):
         )
         assert path_valid(validity, result.path)
         assert _reference_ok(small, result.path, validity.aspect)
+        assert_certified(result, small.mechanism)
         assert result.samples <= 64
-        # every cell weighs at least 1: the clearance objective is at least the length
+        # every cell weighs at least 1: the margin objective is at least the length
         assert result.objective_value >= result.length * (1 - 1e-9) > 0
-        assert (result.objective, result.seed, result.planner) == ("clearance", i, "sgpgrid")
+        assert (result.objective, result.seed, result.planner) == ("margin", i, "sgpgrid")
 
 
 def test_a_store_location_and_a_recorded_seed_give_the_same_plan(small, far_pair):
@@ -197,7 +208,8 @@ def test_a_smoothed_value_is_the_returned_path_s(small, largest, far_pair):
     validity, _ = largest
     start, goal = far_pair
     result = plan(small, start, goal, seed=3, time_limit=0, progress=False)
-    weights = _clearance_weights(validity)
+    assert_certified(result, small.mechanism)
+    weights = _margin_weights(validity)
     steps = zip(result.path[:-1], result.path[1:], strict=True)
     if result.smoothed:
         expected = sum(validity.cost(p, q, weights) for p, q in steps)
@@ -238,6 +250,15 @@ def test_other_bad_arguments_are_sgpgrid_errors(small, largest):
         Planner(small, seed=-1)
     with pytest.raises(InputError, match="clearance_weight"):
         Planner(small, clearance_weight=math.nan)
+    with pytest.raises(InputError, match="margin_weight"):
+        plan(small, poses[0], poses[1], margin_weight=-1.0, progress=False)
+    for bad in (-0.1, math.nan, math.inf, "0.1", True):
+        with pytest.raises(InputError, match="min_margin"):
+            plan(small, poses[0], poses[1], min_margin=bad, progress=False)
+    with pytest.raises(InputError, match="min_margin needs the certified check"):
+        Validity(small, validity.component.id, min_margin=0.1, certify=False, progress=False)
+    with pytest.raises(InputError, match="min_margin 0.1 given with a validity"):
+        Planner(small, validity=validity, min_margin=0.1)
     with pytest.raises(InputError, match="does not exist"):
         Planner(small, 10**6)
     with pytest.raises(InputError, match="no component yet"):
@@ -263,8 +284,9 @@ def test_the_ompl_adapter_plans_with_the_same_checks(largest):
     np.testing.assert_array_equal(path[0], a)
     np.testing.assert_array_equal(path[-1], b)
     assert all(validity.motion_valid(p, q) for p, q in zip(path[:-1], path[1:], strict=True))
-    weights = _clearance_weights(validity)
-    assert result.objective == "clearance"
+    assert_certified(result, validity.mechanism)  # OMPL's steps, each certified
+    weights = _margin_weights(validity)
+    assert result.objective == "margin"
     assert result.objective_value == pytest.approx(
         sum(validity.cost(p, q, weights) for p, q in zip(path[:-1], path[1:], strict=True))
     )
@@ -332,6 +354,36 @@ def test_a_saved_roadmap_serves_the_next_process(small, largest, far_pair):
     assert Planner(small, component, seed=9, load_roadmap=True, progress=False).samples == 0
     other = Planner(small, component, seed=8, objective="length", load_roadmap=True)
     assert other.samples == 0
+    # nor one whose edges another motion check accepted: sampled, or another min_margin
+    for check in ({"certify": False}, {"min_margin": 0.01}):
+        assert Planner(small, component, seed=8, load_roadmap=True, **check).samples == 0
     # the one-call form saves and loads the same way
     result = plan(small, start, goal, seed=8, time_limit=0, load_roadmap=True, progress=False)
     assert result.first_path_samples == 0  # the saved roadmap, or the guide, answered
+
+
+def test_the_objectives_figure_plans_each_objective_and_a_second_query(small, largest, tmp_path):
+    from sgpgrid._png import DPI
+    from sgpgrid.planning import figures
+
+    validity, poses = largest
+    a, b = next((p, q) for p in poses for q in poses[::-1] if validity.motion_valid(p, q)
+                and np.linalg.norm(validity.to_index(p) - validity.to_index(q)) > 1)  # fmt: skip
+    first = plan(small, a, b, seed=0, time_limit=0, progress=False)
+    queries = figures.objective_queries(small, a, b, first, time_limit=0, progress=False)
+    assert queries[0][2]["margin"] is first  # the plan made, not made again
+    for _, _, plans in queries:
+        assert sorted(plans) == ["clearance", "length", "margin"]
+        for name, result in plans.items():
+            assert result.objective == name
+            assert_certified(result, small.mechanism)
+    # a direct motion for every objective: a second query, where the direct motion fails
+    assert all(p.waypoints.shape[0] == 2 for p in queries[0][2].values())
+    assert len(queries) == 2
+    second = queries[1][2]["length"]
+    assert not validity.motion_valid(second.path[0], second.path[-1])
+    out = figures.objectives_figure(queries, small.grid.spacing, tmp_path / "f.png", title="t")
+    with open(out, "rb") as f:
+        header = f.read(24)
+    width, height = (int.from_bytes(header[i : i + 4], "big") for i in (16, 20))
+    assert (width, height) == (13 * DPI, round((4.6 * 2 + 0.5) * DPI))

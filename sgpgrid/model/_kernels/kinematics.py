@@ -219,8 +219,7 @@ def state_pose(pose, base, platform, leg_min, leg_max):
     return position_state(pose[0], pose[1], pose[2], rm, offsets, leg_min, leg_max, k)
 
 
-@parallel
-def ik_batch(poses, base, platform, out):
+def _ik(poses, base, platform, out):
     """Leg lengths (paper Eqs. 3-8, docs/model.md 1 pairing) for a batch of poses ``(N, 6)``."""
     for n in prange(poses.shape[0]):
         rm = np.empty((6, 3))
@@ -233,21 +232,27 @@ def ik_batch(poses, base, platform, out):
             out[n, i] = math.sqrt(ux * ux + uy * uy + uz * uz)
 
 
-@parallel
-def det_b_batch(poses, base, platform, out):
+def _det_b(poses, base, platform, out):
     for n in prange(poses.shape[0]):
         out[n] = det_b_pose(poses[n], base, platform)
 
 
-@parallel
-def det_k_batch(poses, base, platform, out_det, out_bound):
+def _det_k(poses, base, platform, out_det, out_bound):
     for n in prange(poses.shape[0]):
         det, bound = det_k_pose(poses[n], base, platform)
         out_det[n] = det
         out_bound[n] = bound
 
 
-@parallel
-def state_batch(poses, base, platform, leg_min, leg_max, out):
+def _state(poses, base, platform, leg_min, leg_max, out):
     for n in prange(poses.shape[0]):
         out[n] = state_pose(poses[n], base, platform, leg_min, leg_max)
+
+
+# Each batch kernel twice: over the threads (prange) for large batches, and on the calling
+# thread for small ones, where starting the thread pool costs more than the work (a single
+# pose took milliseconds through the parallel kernel on a loaded machine).
+ik_batch, ik_serial = parallel(_ik), serial(_ik)
+det_b_batch, det_b_serial = parallel(_det_b), serial(_det_b)
+det_k_batch, det_k_serial = parallel(_det_k), serial(_det_k)
+state_batch, state_serial = parallel(_state), serial(_state)

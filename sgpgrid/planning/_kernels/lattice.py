@@ -7,10 +7,10 @@ and the path is a shortest lattice path; a larger weight expands far fewer cells
 path at most ``weight`` times longer (the caller shortcuts it anyway). Steps listed in
 ``blocked`` (keys ``low * n + high`` of two positions, sorted) are never taken.
 
-Steps are checked as they are relaxed: with ``per_cell >= 0`` a step is taken only if the
-straight motion between the two cell nodes satisfies the state rule at ``ceil(per_cell) + 1``
-samples (:func:`~sgpgrid.planning._kernels.motion.samples_valid`; its cell walk is the two
-cells, both in the component). Two face neighbours of one component may still be split by a
+Steps are checked as they are relaxed: with ``check`` a step is taken only if the straight
+motion between the two cell nodes satisfies the motion rule (certified, or sampled with
+``certify=False``: :func:`~sgpgrid.planning._kernels.motion.rule_holds`; its cell walk is the
+two cells, both in the component). Two face neighbours of one component may still be split by a
 thin singular sheet between their nodes; without the check the search returns such steps and
 the caller had to block them one search at a time. Written once for any number of dimensions.
 """
@@ -20,8 +20,9 @@ from __future__ import annotations
 import numpy as np
 
 from sgpgrid._jit import serial
+from sgpgrid.model._kernels.certify import new_scratch
 from sgpgrid.planning._kernels.cellset import find_cell
-from sgpgrid.planning._kernels.motion import samples_valid
+from sgpgrid.planning._kernels.motion import rule_holds
 
 MAX_HEAP = 8_000_000  # open-list entries (128 MB): bounds memory on large components
 INITIAL_HEAP = 4096
@@ -118,20 +119,17 @@ def _is_blocked(blocked, a, b, n):
 
 
 @serial
-def _step_valid(here, axis, step, lower, spacing, kinematics, aspect, per_cell, a, b):
-    """The state rule along the motion from the node ``here`` to its neighbour on ``axis``."""
+def _step_valid(here, axis, step, lower, spacing, rule, scratch, a, b):
+    """The motion rule along the motion from the node ``here`` to its neighbour on ``axis``."""
     for i in range(here.shape[0]):
         a[i] = lower[i] + here[i] * spacing[i]  # as Validity.cell_poses computes nodes
         b[i] = a[i]
     b[axis] = lower[axis] + (here[axis] + step) * spacing[axis]
-    base, platform, leg_min, leg_max = kinematics
-    return samples_valid(a, b, per_cell, spacing, base, platform, leg_min, leg_max, aspect)
+    return rule_holds(a, b, spacing, rule, scratch)[0]
 
 
 @serial
-def lattice_path(
-    cells, shape, start, goal, weight, blocked, out, lower, spacing, kinematics, aspect, per_cell
-):
+def lattice_path(cells, shape, start, goal, weight, blocked, out, lower, spacing, rule, check):
     """:func:`lattice_search` with fresh scratch arrays (one search; O(n) to allocate)."""
     n = cells.shape[0]
     g = np.empty(n, np.int32)
@@ -147,9 +145,8 @@ def lattice_path(
         out,
         lower,
         spacing,
-        kinematics,
-        aspect,
-        per_cell,
+        rule,
+        check,
         g,
         parent,
         stamp,
@@ -168,9 +165,8 @@ def lattice_search(
     out,
     lower,
     spacing,
-    kinematics,
-    aspect,
-    per_cell,
+    rule,
+    check,
     g,
     parent,
     stamp,
@@ -180,10 +176,9 @@ def lattice_search(
     none (-2 if the open list outgrew :data:`MAX_HEAP` entries).
 
     ``cells`` are the component's sorted flat indices, ``start``/``goal`` positions in it;
-    ``out`` (length ``cells.size``) receives the positions from start to goal. ``lower``,
-    ``spacing``, ``kinematics`` (base, platform, leg_min, leg_max) and ``aspect`` give the
-    state rule each step is checked against at ``per_cell`` samples per cell width (no check
-    if ``per_cell < 0``).
+    ``out`` (length ``cells.size``) receives the positions from start to goal. ``lower`` and
+    ``spacing`` place the cell nodes, and ``rule`` (:mod:`sgpgrid.planning._kernels.motion`)
+    is the motion rule each step is checked against if ``check``.
 
     ``g``, ``parent`` and ``stamp`` (int32, one per cell) are scratch kept by the caller
     between searches: a cell is closed in this search iff ``stamp == generation``, so the
@@ -207,6 +202,7 @@ def lattice_search(
     search = (g, parent, stamp, generation, here, np.empty(d, np.int64))
     pose_a = np.empty(d)
     pose_b = np.empty(d)
+    scratch = new_scratch(rule[5] if check else 1)
     _coords(cells[goal], shape, goal_coords)
     g[start], parent[start], stamp[start] = 0, -1, generation
     size = 0
@@ -228,8 +224,8 @@ def lattice_search(
                 continue  # closed already, by a cheaper step
             _coords(cells[source], shape, here)
             axis, step = direction // 2, 2 * (direction % 2) - 1
-            if per_cell >= 0 and not _step_valid(
-                here, axis, step, lower, spacing, kinematics, aspect, per_cell, pose_a, pose_b
+            if check and not _step_valid(
+                here, axis, step, lower, spacing, rule, scratch, pose_a, pose_b
             ):
                 continue
             g[target], parent[target], pos = g[source] + 1, source, target

@@ -1,17 +1,37 @@
 """Pose and motion validity in one component, and the edge cost. Arrays and scalars only.
 
-A pose is valid in a component when it lies in one of the component's (closed) cells, all
-legs are strictly inside their limits and det K has the component's sign (the state rule of
-docs/model.md section 4). Closed: a pose within ``FACE_TOL`` cell widths of a face between a
-component cell and another counts as in the component, as the cell walk counts every cell a
-segment touches; without it, rounding in ``(pose - lower) / spacing`` puts points that lie
-exactly on a face or corner (dense samples of node-to-node diagonals do) on either side.
+Two parts decide a motion, and both must hold:
 
-A straight motion is valid when its face-connected cell walk stays in the component's closed
-cells (a walk cell the segment crosses for at most ``FACE_TOL`` may lie outside: a corner the
-segment only touches) and the state rule holds at a dense sampling of the continuous
-segment: ``ceil(per_cell * L) + 1`` samples, ``L`` its L-infinity length in cells
-(docs/model.md 9).
+* **the cell walk** (the grid is the guide): the straight segment's face-connected cell walk
+  stays in the component's closed cells (a walk cell the segment crosses for at most
+  ``FACE_TOL`` may lie outside: a corner the segment only touches). Its per-cell weights are
+  integrated in the same pass (the motion's cost under an objective).
+* **the rule** (the proof): with ``certified`` (the default), the certified motion check of
+  docs/model.md section 14 (:func:`sgpgrid.model._kernels.certify.certify_segment`) must
+  return CERTIFIED with the component's sign: for every point of the segment each leg is
+  strictly inside its limits, det K is nonzero with that sign and the margin is at least
+  ``min_margin``; an undecided motion is invalid. Without it (``certify=False``), the old
+  sampled check: the state rule at ``ceil(per_cell * L) + 1`` evenly spaced poses, ``L`` the
+  segment's L-infinity length in cells (docs/model.md 9).
+
+A pose is valid when it lies in one of the component's (closed) cells and the rule holds for
+the zero-length motion at it (certified: legs strictly inside, det K of the component's sign
+and the margin at least ``min_margin``, proven). Closed: a pose within ``FACE_TOL`` cell
+widths of a face between a component cell and another counts as in the component, as the
+cell walk counts every cell a segment touches; without it, rounding in ``(pose - lower) /
+spacing`` puts points that lie exactly on a face or corner (dense samples of node-to-node
+diagonals do) on either side.
+
+Arguments shared by the kernels: ``geometry = (lower, spacing, shape, cells)`` (the grid and
+the component's sorted flat cells) and ``rule = (aspect, certified, geo, lim, min_margin,
+max_boxes, method, kinematics, per_cell)`` (:meth:`sgpgrid.planning.Validity.motion_rule`;
+``geo, lim`` from :func:`~sgpgrid.model._kernels.certify.motion_data`, ``kinematics`` is
+``(base, platform, leg_min, leg_max)``). A ``scratch`` is one thread's
+:func:`~sgpgrid.model._kernels.certify.new_scratch`, so no motion allocates. Every kernel
+here is serial, cached and releases the GIL: batches are cut into blocks that the caller
+runs on a pool of threads, one scratch per thread (:class:`sgpgrid.planning.Validity`). A
+``prange`` kernel would be compiled afresh in every process (parallel kernels are not
+cached, docs/design.md), with the whole certificate linked in: seconds per process.
 """
 
 from __future__ import annotations
@@ -19,9 +39,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import prange
 
-from sgpgrid._jit import parallel, serial
+from sgpgrid._jit import serial
+from sgpgrid.model._kernels.certify import CERTIFIED, certify_segment
 from sgpgrid.model._kernels.kinematics import state_pose
 from sgpgrid.planning._kernels.cellset import find_cell, segment_closed_cost
 
@@ -83,18 +103,9 @@ def closed_cell_position(u, shape, cells):
 
 
 @serial
-def pose_valid(pose, lower, spacing, shape, cells, base, platform, leg_min, leg_max, aspect):
-    """True if ``pose`` is in the component's closed cells and in its aspect (state rule)."""
-    u = np.empty(lower.shape[0])
-    to_index(pose, lower, spacing, u)
-    if not in_grid(u, shape) or closed_cell_position(u, shape, cells) < 0:
-        return False
-    return state_pose(pose, base, platform, leg_min, leg_max) == aspect
-
-
-@serial
 def samples_valid(a, b, per_cell, spacing, base, platform, leg_min, leg_max, aspect):
-    """The state rule at ``ceil(per_cell * L) + 1`` evenly spaced poses of ``a -> b``."""
+    """The state rule at ``ceil(per_cell * L) + 1`` evenly spaced poses of ``a -> b`` (the
+    sampled check of ``certify=False``)."""
     longest = 0.0
     for i in range(a.shape[0]):
         longest = max(longest, abs(b[i] - a[i]) / spacing[i])
@@ -110,6 +121,25 @@ def samples_valid(a, b, per_cell, spacing, base, platform, leg_min, leg_max, asp
 
 
 @serial
+def rule_holds(a, b, spacing, rule, scratch):
+    """The rule along ``a -> b`` (no cell walk): ``(valid, margin)``, ``margin`` the proven
+    lower bound of the margin over the motion (certified only; NaN for the sampled check,
+    0 for an invalid motion)."""
+    aspect, certified, geo, lim, min_margin, max_boxes, method, kinematics, per_cell = rule
+    if certified:
+        outcome, sign, _, _, margin, _, _ = certify_segment(
+            a, b, geo, lim, min_margin, max_boxes, method, scratch
+        )
+        if outcome == CERTIFIED and sign == aspect:
+            return True, margin
+        return False, 0.0
+    base, platform, leg_min, leg_max = kinematics
+    if samples_valid(a, b, per_cell, spacing, base, platform, leg_min, leg_max, aspect):
+        return True, np.nan
+    return False, 0.0
+
+
+@serial
 def motion_cost(a, b, lower, spacing, shape, cells, weights):
     """Integral of the per-cell weight along ``a -> b``, lengths in cell widths (inf: leaves)."""
     ua = np.empty(lower.shape[0])
@@ -120,50 +150,47 @@ def motion_cost(a, b, lower, spacing, shape, cells, weights):
 
 
 @serial
-def edge_check(a, b, lower, spacing, shape, cells, weights, kinematics, aspect, per_cell):
-    """Cost of the motion ``a -> b`` if valid, else inf (one edge; no thread launch)."""
-    base, platform, leg_min, leg_max = kinematics
+def edge_check(a, b, geometry, weights, rule, scratch):
+    """``(cost, margin)`` of the motion ``a -> b``: its cost if valid (the walk in the
+    component and the rule along it), else inf; the margin as :func:`rule_holds` gives it
+    (0 if invalid)."""
+    lower, spacing, shape, cells = geometry
     cost = motion_cost(a, b, lower, spacing, shape, cells, weights)
-    if cost < np.inf and not samples_valid(
-        a, b, per_cell, spacing, base, platform, leg_min, leg_max, aspect
-    ):
-        return np.inf
-    return cost
+    if not cost < np.inf:
+        return np.inf, 0.0
+    valid, margin = rule_holds(a, b, spacing, rule, scratch)
+    if not valid:
+        return np.inf, 0.0
+    return cost, margin
 
 
-@parallel
-def edges_check(
-    nodes, first, second, lower, spacing, shape, cells, weights, kinematics, aspect, per_cell
-):
-    """Validity and cost of edges ``nodes[first[e]] -> nodes[second[e]]`` (inf if invalid).
-
-    ``kinematics`` is ``(base, platform, leg_min, leg_max)``. Each edge is computed alone,
-    so the result does not depend on the number of threads.
-    """
-    base, platform, leg_min, leg_max = kinematics
-    out = np.empty(first.shape[0])
-    for e in prange(first.shape[0]):
-        a = nodes[first[e]]
-        b = nodes[second[e]]
-        cost = motion_cost(a, b, lower, spacing, shape, cells, weights)
-        if cost < np.inf and not samples_valid(
-            a, b, per_cell, spacing, base, platform, leg_min, leg_max, aspect
-        ):
-            cost = np.inf
-        out[e] = cost
-    return out
-
-
-@parallel
-def poses_valid(poses, lower, spacing, shape, cells, kinematics, aspect):
-    """:func:`pose_valid` for each row of ``poses``."""
-    base, platform, leg_min, leg_max = kinematics
-    out = np.empty(poses.shape[0], np.bool_)
-    for p in prange(poses.shape[0]):
-        out[p] = pose_valid(
-            poses[p], lower, spacing, shape, cells, base, platform, leg_min, leg_max, aspect
+@serial
+def edges_serial(nodes, first, second, geometry, weights, rule, scratch, costs, margins):
+    """:func:`edge_check` of the motions ``nodes[first[e]] -> nodes[second[e]]`` into
+    ``costs`` and ``margins``, on one thread with its ``scratch``. Each edge is computed
+    alone, so a batch cut into blocks over threads gives the same result."""
+    for e in range(first.shape[0]):
+        costs[e], margins[e] = edge_check(
+            nodes[first[e]], nodes[second[e]], geometry, weights, rule, scratch
         )
-    return out
+
+
+@serial
+def pose_valid(pose, geometry, rule, scratch):
+    """True if ``pose`` is in the component's closed cells and the rule holds at it."""
+    lower, spacing, shape, cells = geometry
+    u = np.empty(lower.shape[0])
+    to_index(pose, lower, spacing, u)
+    if not in_grid(u, shape) or closed_cell_position(u, shape, cells) < 0:
+        return False
+    return rule_holds(pose, pose, spacing, rule, scratch)[0]
+
+
+@serial
+def poses_serial(poses, geometry, rule, scratch, out):
+    """:func:`pose_valid` for each row of ``poses`` into ``out``, on one thread."""
+    for p in range(poses.shape[0]):
+        out[p] = pose_valid(poses[p], geometry, rule, scratch)
 
 
 @serial
