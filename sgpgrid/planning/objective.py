@@ -27,6 +27,7 @@ A planner takes an objective's name or an :class:`Objective` instance; any objec
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +41,7 @@ OBJECTIVES = ("margin", "clearance", "length")
 DEFAULT_OBJECTIVE = "margin"
 
 
-class Objective:
+class Objective(ABC):
     """Base of the objectives: a name and a weight per component cell.
 
     Attributes
@@ -51,9 +52,9 @@ class Objective:
 
     name = "objective"
 
+    @abstractmethod
     def cell_weights(self, validity) -> np.ndarray:
         """The weight (float32, at least 1) of each cell of ``validity.component``."""
-        raise NotImplementedError
 
     @property
     def key(self) -> str:

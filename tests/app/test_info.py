@@ -49,7 +49,10 @@ def test_the_json_record_holds_every_stage_and_the_volumes(small_store):
     by_name = {s["name"]: s for s in record["stages"]}
     for name in ("evaluate", "label", "clearance"):
         assert by_name[name]["status"] == "complete" and by_name[name]["ready"]
-        assert by_name[name]["seconds"] > 0
+        # the stage record's figure (the sum of a stage's passes), not a clock reading
+        recorded = ws.stages[name]["seconds_last_run"]
+        total = sum(recorded.values()) if isinstance(recorded, dict) else recorded
+        assert by_name[name]["seconds"] == pytest.approx(total)
     assert by_name["label"]["command"] == f"sgpgrid label {store}"
     reference = reference_volumes(ws)
     assert by_name["evaluate"]["figures"]["positive"] == reference["positive"]["cells"]

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import assert_certified
+from planning_helpers import assert_certified
 from reference import ik as reference_ik
 from reference import state as reference_state
 

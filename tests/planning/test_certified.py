@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import assert_certified
 from crossings import crossings, scaled_det
+from planning_helpers import assert_certified
 
 from sgpgrid import paper
 from sgpgrid.errors import InvalidPoseError

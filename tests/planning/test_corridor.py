@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import assert_certified, store_with_state
+from planning_helpers import assert_certified, store_with_state
 
 import sgpgrid
 from sgpgrid.planning import Validity, plan

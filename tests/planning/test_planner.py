@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import assert_certified
+from planning_helpers import assert_certified
 from reference import state as reference_state
 
 import sgpgrid

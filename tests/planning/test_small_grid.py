@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import assert_certified
+from planning_helpers import assert_certified
 from reference import state as reference_state
 
 import sgpgrid
