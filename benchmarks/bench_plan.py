@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks import plan_tasks
+from benchmarks.common import fmt_short_seconds as _fmt
 from benchmarks.common import (
     library_note,
     library_state,
@@ -92,16 +93,6 @@ def measure(args, tmp: Path) -> dict:
     out["load_end"] = os.getloadavg()
     out["library_end"] = library_state()
     return out
-
-
-def _fmt(seconds) -> str:
-    if seconds is None or not math.isfinite(seconds):
-        return "-"
-    if seconds < 1e-3:
-        return f"{seconds * 1e6:.0f} us"
-    if seconds < 1:
-        return f"{seconds * 1e3:.3g} ms"
-    return f"{seconds:.3g} s"
 
 
 def _times(x: float) -> str:

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from benchmarks.certified_tasks import EDGE_BUDGET, LENGTH_BINS, OMPL_EXCLUDED
+from benchmarks.common import fmt_short_seconds as fmt_time
 from benchmarks.common import library_note, write_tables
 from sgpgrid.model.certify import CERTIFIED, REASONS, UNDECIDED, VIOLATION
 
@@ -25,14 +26,6 @@ TARGET_LENGTH = 2.0  # margin paths' median length / length paths'
 
 
 # -- formatting -----------------------------------------------------------------------------------
-def fmt_time(seconds) -> str:
-    if seconds is None or not math.isfinite(seconds):
-        return "-"
-    if seconds < 1e-3:
-        return f"{seconds * 1e6:.0f} us"
-    if seconds < 1:
-        return f"{seconds * 1e3:.3g} ms"
-    return f"{seconds:.3g} s"
 
 
 def fmt_us(x) -> str:

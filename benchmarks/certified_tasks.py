@@ -16,6 +16,7 @@ import traceback
 import numpy as np
 
 from benchmarks.common import tasks_of
+from benchmarks.plan_tasks import draw_pairs  # the planning table's pairs
 from sgpgrid._jit import serial
 from sgpgrid.planning._kernels.motion import motion_cost
 
@@ -76,21 +77,6 @@ def validities(store: str, aspect: int, sampled: bool = True):
     certified = Validity(ws, component, progress=False)
     plain = Validity(ws, component, certify=False, progress=False) if sampled else None
     return ws, certified, plain
-
-
-def draw_pairs(v, count: int, seed: int) -> np.ndarray:
-    """``count`` (start, goal) pairs at the centres of uniformly drawn cells of ``v``'s
-    component, both ``v.is_valid``, start cell != goal cell; shape (count, 2, 6) (the draw
-    of :func:`benchmarks.plan_tasks.draw_pairs`)."""
-    rng = np.random.default_rng(seed)
-    found = []
-    while len(found) < count:
-        positions = rng.integers(0, len(v.component), size=(4 * count, 2))
-        positions = positions[positions[:, 0] != positions[:, 1]]
-        poses = v.cell_poses(positions.ravel()).reshape(-1, 2, 6)
-        ok = v.is_valid_batch(poses.reshape(-1, 6)).reshape(-1, 2).all(axis=1)
-        found.extend(poses[ok])
-    return np.array(found[:count])
 
 
 def pairs_for(v, aspect: int, draw: int, count: int) -> np.ndarray:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import datetime
 import json
+import math
 import os
 import platform
 import signal
@@ -108,6 +109,17 @@ def fmt_seconds(seconds) -> str:
         return f"{seconds / 3600:.1f} h"
     if seconds >= 60:
         return f"{seconds / 60:.1f} min"
+    return f"{seconds:.3g} s"
+
+
+def fmt_short_seconds(seconds) -> str:
+    """Short times for a table cell: ``-`` (None, not finite), ``50 us``, ``3.1 ms``, ``1.2 s``."""
+    if seconds is None or not math.isfinite(seconds):
+        return "-"
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.0f} us"
+    if seconds < 1:
+        return f"{seconds * 1e3:.3g} ms"
     return f"{seconds:.3g} s"
 
 

@@ -14,6 +14,7 @@ __getattr__, __dir__, __all__ = attach(
         "MotionCertificates": "sgpgrid.model.certify",
         "certify_motion": "sgpgrid.model.certify",
         "certify_motions": "sgpgrid.model.certify",
+        "margin": "sgpgrid.model.certify",
         "margin_bounds": "sgpgrid.model.certify",
         "Octahedral": "sgpgrid.model.octahedral",
     },

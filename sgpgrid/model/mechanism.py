@@ -229,42 +229,6 @@ class Mechanism:
         return out.reshape(shape)
 
     # -- direct kinematics (docs/model.md section 10) ---------------------------------------
-    def margin(self, poses) -> np.ndarray:
-        """The singularity margin ``1 / ||K_n^-1||_inf`` of pose(s) (docs/model.md 14.1).
-
-        Unit-free, continuous and zero exactly at parallel singularities; float values (see
-        :func:`sgpgrid.model.certify.margin_bounds` for proven bounds).
-
-        Examples
-        --------
-        >>> import math
-        >>> from sgpgrid import Mechanism, paper
-        >>> mech = Mechanism.paper()
-        >>> values = mech.margin([[*paper.P1], [0.1, 0.2, 1.0, math.pi / 2, 0.0, 0.0]])
-        >>> bool(values[0] > 0.01), bool(values[1] < 1e-9)  # Fichter's singularity: 0
-        (True, True)
-        """
-        from sgpgrid.model.certify import margin  # it imports Mechanism
-
-        return margin(self, poses)
-
-    def certify_motion(self, a, b, *, min_margin: float = 0.0, max_boxes: int | None = None):
-        """Prove the straight motion ``a -> b`` singularity-free and inside the leg limits, or
-        prove it is not (docs/model.md 14): :func:`sgpgrid.model.certify.certify_motion`.
-
-        Examples
-        --------
-        >>> from sgpgrid import Mechanism, paper
-        >>> mech = Mechanism.paper()
-        >>> certificate = mech.certify_motion(paper.P1, paper.P1)
-        >>> certificate.certified, certificate.sign
-        (True, 1)
-        """
-        from sgpgrid.model.certify import DEFAULT_MAX_BOXES, certify_motion
-
-        boxes = DEFAULT_MAX_BOXES if max_boxes is None else max_boxes
-        return certify_motion(self, a, b, min_margin=min_margin, max_boxes=boxes)
-
     def dk(self, legs) -> np.ndarray | list[np.ndarray]:
         """Every real direct-kinematics solution with z > 0 (3-3 mechanisms only).
 
