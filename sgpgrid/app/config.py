@@ -198,10 +198,18 @@ def load_config(path: str | Path, *, allow_output_anywhere: bool = False) -> Con
     ...         print(type(error).__name__, "grid.n" in str(error))
     ConfigError True
     """
-    if not isinstance(path, str | os.PathLike):
-        raise ConfigError(f"a config path must be a str or Path, got {type(path).__name__}")
     if not isinstance(allow_output_anywhere, bool):
         raise ConfigError("allow_output_anywhere must be True or False")
+    data = load_yaml(path)
+    return config_from_dict(data, source=str(path), allow_output_anywhere=allow_output_anywhere)
+
+
+def load_yaml(path) -> Any:
+    """The parsed content of a YAML file read as a config is (:func:`read_config_text`,
+    :func:`~sgpgrid.app.yaml_loader.parse_yaml`); a ConfigError naming the file if it is
+    not one."""
+    if not isinstance(path, str | os.PathLike):
+        raise ConfigError(f"a config path must be a str or Path, got {type(path).__name__}")
     path = Path(path)
     try:
         text = read_config_text(path).decode("utf-8")
@@ -213,7 +221,7 @@ def load_config(path: str | Path, *, allow_output_anywhere: bool = False) -> Con
         raise ConfigError(f"{path}: {yaml_message(exc)}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML: {yaml_message(exc)}") from None
-    return config_from_dict(data, source=str(path), allow_output_anywhere=allow_output_anywhere)
+    return data
 
 
 def read_config_text(path: Path) -> bytes:

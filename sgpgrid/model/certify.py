@@ -223,11 +223,13 @@ def certify_motions(
     )
 
 
-def margin(mechanism: Mechanism, poses) -> np.ndarray:
+def margin(mechanism: Mechanism, poses, *, parallel: bool = True) -> np.ndarray:
     """The margin ``1 / ||K_n^-1||_inf`` at pose(s) ``(..., 6)`` (docs/model.md 14.1), in floats.
 
     0 where K_n is singular to within rounding (or a leg has length zero). The value is
-    computed in floating point; :func:`margin_bounds` gives proven bounds.
+    computed in floating point; :func:`margin_bounds` gives proven bounds. ``parallel=False``
+    computes on the calling thread only, so that several threads may call it at once (Numba's
+    default thread pool takes one parallel call at a time).
 
     Raises
     ------
@@ -241,7 +243,9 @@ def margin(mechanism: Mechanism, poses) -> np.ndarray:
     >>> round(float(margin(Mechanism.paper(), paper.P1)), 4)
     0.3617
     """
-    return _margin_table(mechanism, poses)[..., 0]
+    if not isinstance(parallel, bool):
+        raise InputError(f"parallel must be True or False, got {parallel!r}")
+    return _margin_table(mechanism, poses, parallel)[..., 0]
 
 
 def margin_bounds(mechanism: Mechanism, poses) -> tuple[np.ndarray, np.ndarray]:
@@ -276,12 +280,12 @@ def _arrays(mechanism: Mechanism) -> tuple[np.ndarray, np.ndarray]:
     return geo, lim
 
 
-def _margin_table(mechanism, poses) -> np.ndarray:
+def _margin_table(mechanism, poses, parallel: bool = True) -> np.ndarray:
     geo, lim = motion_arrays(mechanism)
     arr = _poses(poses, "poses")
     flat = np.ascontiguousarray(arr.reshape(-1, 6))
     out = np.empty((flat.shape[0], 4))
-    if flat.shape[0] > 1:
+    if flat.shape[0] > 1 and parallel:
         _k.margin_batch(flat, geo, lim, out)
     elif flat.shape[0]:
         _k.margin_serial(flat, geo, lim, out)

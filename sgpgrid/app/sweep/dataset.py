@@ -72,3 +72,36 @@ class SweepDataset:
             text, unit = MEASURES[name]
             return text if unit in ("1", "count") else f"{text} ({unit})"
         return self.paths.get(name, name)
+
+
+def dataset_from_records(spec, design_records: list[dict]) -> SweepDataset:
+    """The dataset of a finished sweep: ``design_records[i]`` is design ``i``'s record
+    (:func:`~sgpgrid.app.sweep.task.run_design`), designs in C order over the shape."""
+    shape = spec.shape
+    measures = {name: np.full(len(design_records), np.nan) for name in MEASURES}
+    status = np.array([r["status"] for r in design_records], dtype=object)
+    reason = np.array([r.get("reason", "") for r in design_records], dtype=object)
+    for i, record in enumerate(design_records):
+        for name, value in record.get("measures", {}).items():
+            if name in measures and value is not None:
+                measures[name][i] = value
+    values = spec.values()
+    if spec.combine == "grid":
+        coords = {p.name: np.asarray(p.values, float) for p in spec.parameters}
+    else:
+        coords = {"design": np.arange(spec.count)}
+    return SweepDataset(
+        dims=spec.dims,
+        parameters=tuple(p.name for p in spec.parameters),
+        paths={p.name: p.path for p in spec.parameters},
+        values={name: np.asarray(v, float).reshape(shape) for name, v in values.items()},
+        coords=coords,
+        measures={name: m.reshape(shape) for name, m in measures.items()},
+        status=status.astype(str).reshape(shape),
+        reason=reason.astype(str).reshape(shape),
+        attrs={
+            "name": spec.name,
+            "definition": spec.definition(),
+            "definition_hash": spec.definition_hash(),
+        },  # fmt: skip
+    )
