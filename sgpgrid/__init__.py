@@ -51,6 +51,9 @@ __getattr__, __dir__, __all__ = attach(
         "Config": "sgpgrid.app.config",
         "load_config": "sgpgrid.app.config",
         "run_config": "sgpgrid.app.runner",
+        # design sweeps
+        "sweep": "sgpgrid.app.sweep.api",
+        "SweepDataset": "sgpgrid.app.sweep.dataset",
         # errors (every one is in sgpgrid.errors) and the paper's constants
         "SgpgridError": "sgpgrid.errors",
         "errors": "sgpgrid.errors",

@@ -83,6 +83,7 @@ def measure_design(
     fixed_orientation=(0.0, 0.0, 0.0),
     margin_samples: int = MARGIN_SAMPLES,
     store=None,
+    chunks=None,
     workers: int | None = 1,
 ) -> DesignMeasures:
     """Every design figure of a mechanism on a 6-D grid.
@@ -100,6 +101,8 @@ def measure_design(
     store : path, URL or zarr store, optional
         Build the design's workspace there (resumable, as ``sgpgrid run``); default: in
         memory, with no store.
+    chunks : tuple of int, optional
+        The store's chunk shape (default: chosen as for :func:`~sgpgrid.build_workspace`).
     workers : int, optional
         Threads for a store's stages (the in-memory path runs on the calling thread).
 
@@ -133,7 +136,7 @@ def measure_design(
     if store is None:
         figures = _in_memory(mechanism, grid, samples)
     else:
-        figures = _on_store(mechanism, grid, store, samples, workers)
+        figures = _on_store(mechanism, grid, store, samples, chunks, workers)
     figures.update(_fixed_volumes(mechanism, grid, orientation))
     return DesignMeasures(**figures, seconds=time.perf_counter() - start)
 
@@ -152,9 +155,9 @@ def _in_memory(mechanism: Mechanism, grid: Grid, samples: int) -> dict:
     return figures
 
 
-def _on_store(mechanism: Mechanism, grid: Grid, store, samples: int, workers) -> dict:
+def _on_store(mechanism: Mechanism, grid: Grid, store, samples: int, chunks, workers) -> dict:
     workspace = build_workspace(
-        mechanism, grid, store, stages=("label",), workers=workers, progress=False
+        mechanism, grid, store, stages=("label",), chunks=chunks, workers=workers, progress=False
     )
     positive, negative, masks = bounded_volume_of(workspace, workers=workers, progress=False)
     table = workspace.components

@@ -96,6 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     _assembly_command(sub)
     _info_command(sub)
     _verify_command(sub)
+    _sweep_command(sub)
     width = max(len(name) for name in sub.choices)
     listing = [f"  {c.dest:<{width}}  {c.help}" for c in sub._choices_actions]
     parser.epilog = "commands:\n" + "\n".join(listing) + "\n\n" + EPILOG
@@ -297,6 +298,29 @@ def _verify_command(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="show no progress bar")
 
 
+def _sweep_command(sub) -> None:
+    p = _command(
+        sub,
+        "sweep",
+        "analyse every design of a parameter sweep, as a dataset with figures",
+        "Runs the base config of SWEEP.yaml once per design, the swept parameters' values "
+        "put in:\nTable 2 volumes of both aspects and of their largest components, the "
+        "Table 1 volume, the\nshare of the grid in the largest component and the median "
+        "singularity margin. Writes\nsweep.zarr (xarray.open_zarr reads it), sweep.csv, "
+        "sweep.md and figures/ into the sweep's\noutput. A killed sweep resumes: run the "
+        "same command again (docs/sweeps.md).",
+        "sgpgrid sweep configs/sweep_semiregular.yaml",
+    )
+    p.add_argument("sweep", metavar="SWEEP", help="a sweep definition (YAML file)", type=Path)
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="discard another sweep's results in the output directory (refused by default)",
+    )
+    p.add_argument("--no-figures", action="store_true", help="write the dataset only")
+    _execution_options(p)
+
+
 def _seed(text: str) -> int:
     """``--seed``: a non-negative integer, as the config's ``plan.seed``."""
     if not re.fullmatch(r"\+?[0-9]{1,100}", text.strip()):
@@ -369,7 +393,7 @@ def main(argv=None) -> int:
         return 2
     except KeyboardInterrupt:
         print(
-            f"{PROGRAM}: interrupted; finished chunks are kept, run the same command to resume",
+            f"{PROGRAM}: interrupted; finished work is kept, run the same command to resume",
             file=sys.stderr,
         )
         return 130

@@ -34,6 +34,7 @@ def dispatch(args) -> int:
         "assembly": _assembly,
         "info": _info,
         "verify": _verify,
+        "sweep": _sweep,
     }
     return handlers[args.command](args)
 
@@ -52,6 +53,12 @@ def _client(address):
     except (OSError, ValueError, TypeError) as exc:  # TimeoutError is an OSError
         reason = " ".join(str(exc).split())[:200]
         raise SgpgridError(f"cannot reach the Dask scheduler at {address}: {reason}") from None
+
+
+def _sweep(args) -> int:
+    from sgpgrid.app.sweep.command import sweep_command
+
+    return sweep_command(args, _client(args.dask))
 
 
 def _load(args, path: Path | None = None):
