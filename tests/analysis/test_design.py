@@ -58,7 +58,7 @@ def test_measures_equal_the_table_functions(mechanism):
     """Table 2 and Table 1 figures equal volume_bounded_orientation's and
     volume_fixed_orientation's (their own store, chunks and labeller)."""
     n = 7
-    found = measure_design(mechanism, Grid(*zip(*paper.TABLE2_BOUNDS), n))
+    found = measure_design(mechanism, Grid(*zip(*paper.TABLE2_BOUNDS, strict=True), n))
     table2 = volume_bounded_orientation(mechanism, n, progress=False)
     table1 = volume_fixed_orientation(mechanism, n, progress=False)
     assert found.volume_positive == table2.positive.volume
@@ -76,7 +76,7 @@ def test_measures_equal_the_table_functions(mechanism):
 def test_store_and_memory_agree(tmp_path):
     """A store cut into many chunks gives the in-memory figures, margins included (the
     sample does not depend on the chunking)."""
-    grid = Grid(*zip(*paper.TABLE2_BOUNDS), 8)
+    grid = Grid(*zip(*paper.TABLE2_BOUNDS, strict=True), 8)
     mechanism = Mechanism.paper()
     memory = measure_design(mechanism, grid, margin_samples=64).as_dict()
     store = measure_design(
@@ -100,7 +100,7 @@ def _reference_sample(cells: np.ndarray, stride: int) -> np.ndarray:
 @pytest.mark.parametrize("samples", [1, 40, 100_000])
 def test_margin_median_is_the_median_over_the_sample(samples):
     mechanism = _skewed()
-    grid = Grid(*zip(*paper.TABLE2_BOUNDS), 7)
+    grid = Grid(*zip(*paper.TABLE2_BOUNDS, strict=True), 7)
     found = measure_design(mechanism, grid, margin_samples=samples)
     state = evaluate_box(mechanism, grid)[0]
     components = block_components(state)
@@ -123,7 +123,7 @@ def test_margin_median_is_the_median_over_the_sample(samples):
 def test_bad_arguments():
     with pytest.raises(GridError, match="6-D"):
         measure_design(Mechanism.paper(), Grid([-3, -3, 0], [3, 3, 2], 5))
-    grid = Grid(*zip(*paper.TABLE2_BOUNDS), 3)
+    grid = Grid(*zip(*paper.TABLE2_BOUNDS, strict=True), 3)
     with pytest.raises(InputError, match="margin_samples"):
         measure_design(Mechanism.paper(), grid, margin_samples=0)
     with pytest.raises(InputError, match="fixed_orientation"):

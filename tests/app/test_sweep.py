@@ -137,8 +137,9 @@ def test_grid_zip_and_sample_layouts(tmp_path):
     assert isinstance(design["grid"]["n"], int)
     zipped = load_sweep(_sweep(tmp_path, {"grid.z[1]": [1.5, 2], "grid.n": [4, 5]}, combine="zip"))
     assert zipped.dims == ("design",) and zipped.shape == (2,)
-    sampled = load_sweep(_sweep(tmp_path, {"grid.z[1]": {"bounds": [1, 2]}, "grid.n": {"bounds": [4, 6]}},
-                                sample={"method": "random", "count": 7, "seed": 3}))  # fmt: skip
+    bounds = {"grid.z[1]": {"bounds": [1, 2]}, "grid.n": {"bounds": [4, 6]}}
+    sample = {"method": "random", "count": 7, "seed": 3}
+    sampled = load_sweep(_sweep(tmp_path, bounds, sample=sample))
     values = sampled.values()
     assert sampled.shape == (7,) and set(values["n"].tolist()) <= {4.0, 5.0, 6.0}
     # the same key twice under one name: named by the whole path
