@@ -142,9 +142,13 @@ def test_grid_zip_and_sample_layouts(tmp_path):
     sampled = load_sweep(_sweep(tmp_path, bounds, sample=sample))
     values = sampled.values()
     assert sampled.shape == (7,) and set(values["n"].tolist()) <= {4.0, 5.0, 6.0}
-    # the same key twice under one name: named by the whole path
     both = load_sweep(_sweep(tmp_path, {"grid.z[1]": [2], "grid.y[1]": [3]}))
     assert both.dims == ("z_1", "y_1")
+    path = _sweep(tmp_path, {"plan.time_limit": [1], "assembly.time_limit": [2], "grid.y[1]": [3]})
+    base = _base() | {"plan": {"time_limit": 0.5}, "assembly": {"time_limit": 0.5},
+                      "stages": ["evaluate", "label"]}  # fmt: skip
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(base))
+    assert load_sweep(path).dims == ("plan_time_limit", "assembly_time_limit", "y_1")
 
 
 # -- the dataset -----------------------------------------------------------------------------------

@@ -12,7 +12,7 @@ import hashlib
 import json
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -238,9 +238,11 @@ def _parameters(value, base: dict, err: ConfigErrors) -> tuple[Parameter, ...]:
         raise err("parameters", "give at least one parameter: config key -> values")
     parameters = [_parameter(path, spec, base, err) for path, spec in value.items()]
     names = [p.name for p in parameters]
-    for p in parameters:
-        if names.count(p.name) > 1:  # two keys ending alike: name them by their whole path
-            object.__setattr__(p, "name", re.sub(r"\W+", "_", p.path).strip("_"))
+    # two keys ending alike (x[1] of two sections): those are named by their whole path
+    parameters = [
+        replace(p, name=re.sub(r"\W+", "_", p.path).strip("_")) if names.count(p.name) > 1 else p
+        for p in parameters
+    ]
     names = [p.name for p in parameters]
     if len(set(names)) != len(names):
         raise err("parameters", f"a parameter is given twice: {names}")
@@ -252,8 +254,8 @@ def _parameter(path, spec, base: dict, err: ConfigErrors) -> Parameter:
     keys = _path_keys(path, key, err)
     _get(base, keys, key, err)
     integer = keys[:2] == ("grid", "n")  # the one integer a design's figures depend on
-    name = keys[-2] if isinstance(keys[-1], int) else keys[-1]
-    name = f"{name}_{keys[-1]}" if isinstance(keys[-1], int) else name
+    last = max(i for i, k in enumerate(keys) if isinstance(k, str))  # base[0][2]: base_0_2
+    name = "_".join(str(k) for k in keys[last:])
     if name in _RESERVED:
         name = f"parameter_{name}"
     values, bounds = _values(spec, key, integer, err)
