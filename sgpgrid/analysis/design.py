@@ -3,8 +3,8 @@
 One function, :func:`measure_design`, for a mechanism on a 6-D grid: paper Table 2's
 position volumes of both aspects and of their largest components, Table 1's volume at a
 fixed orientation, the share of the grid in the largest component and the median
-singularity margin over each aspect's largest component (docs/analysis.md, "Design
-measures"). A small grid is evaluated, labelled and projected in memory, one block with no
+singularity margin over each aspect's largest component (docs/sweeps.md, "What a design
+is measured by"). A small grid is evaluated, labelled and projected in memory, one block with no
 store; given a store, the design is built there as ``sgpgrid run`` builds it, and read back
 through the workspace's checked accessors. Both give the same figures.
 """
@@ -36,7 +36,7 @@ _ASPECTS = ((1, "positive"), (-1, "negative"))
 
 @dataclass(frozen=True)
 class DesignMeasures:
-    """One design's figures (docs/analysis.md, "Design measures").
+    """One design's figures (docs/sweeps.md, "What a design is measured by").
 
     Attributes
     ----------

@@ -87,7 +87,7 @@ def test_store_and_memory_agree(tmp_path):
 
 
 def _reference_sample(cells: np.ndarray, stride: int) -> np.ndarray:
-    """The sample rule in plain Python integers (docs/analysis.md): Fibonacci hashing."""
+    """The sample rule in plain Python integers (docs/sweeps.md): Fibonacci hashing."""
     taken = []
     for flat in cells.tolist():
         h = (flat * 0x9E3779B97F4A7C15) & MASK64

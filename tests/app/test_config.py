@@ -330,4 +330,9 @@ def test_output_slash_exits_2(tmp_path, capsys):
 
 @pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_shipped_config_loads(path):
+    if path.stem.startswith("sweep_"):  # a sweep's definition (docs/sweeps.md)
+        from sgpgrid.app.sweep.spec import load_sweep
+
+        assert load_sweep(path).name == path.stem
+        return
     assert load_config(path).name == path.stem

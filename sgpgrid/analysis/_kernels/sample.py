@@ -1,4 +1,4 @@
-"""A deterministic, order-free sample of one component's cells (docs/analysis.md, sweeps).
+"""A deterministic, order-free sample of one component's cells (docs/sweeps.md).
 
 A cell is taken when a mixing hash of its global flat index falls in one residue class, so
 the sample is the same whichever way the grid is cut into chunks or walked.
