@@ -200,7 +200,11 @@ def _rates(designs: int, quick: bool):
     for n, count in ((11, 20 if quick else 300), (16, designs), (21, 4 if quick else 60)):
         load = _load()
         r = _child("rate", {"n": n, "count": count, "workers": 2})
-        target = "-" if n != 16 else f"{r['seconds'] / 60:.2f} min for {count} (target <= 5 min per 1,000)"
+        target = (
+            "-"
+            if n != 16
+            else f"{r['seconds'] / 60:.2f} min for {count} (target <= 5 min per 1,000)"
+        )
         rows.append([f"{n}^6", count, r["ok"], f"{r['seconds']:.1f} s", f"{count / r['seconds']:.2f}",
                      f"{r['engine_seconds'] / r['ok'] * 1e3:.0f} ms" if r["ok"] else "-",
                      r["peak_rss_mb"], f"{r['figures']} in {r['figure_seconds']:.1f} s", target,
@@ -219,7 +223,11 @@ def _overhead(quick: bool):
            " / ".join(f"{e:.2f}" for e in r["engine"]), " / ".join(f"{s:.2f}" for s in r["sweep"]), load]  # fmt: skip
     header = ["grid", "designs", "valid designs", "engine alone, median", "sweep, median",
               "overhead", "engine runs (s)", "sweep runs (s)", "load before"]  # fmt: skip
-    return "2. The sweep against the engine alone, one thread, the same designs (alternating)", header, [row]
+    return (
+        "2. The sweep against the engine alone, one thread, the same designs (alternating)",
+        header,
+        [row],
+    )
 
 
 def _run_loop(quick: bool):

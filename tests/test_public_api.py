@@ -23,7 +23,8 @@ PUBLIC = {
     "clearance", "build_workspace", "verify", "plan", "Planner", "Plan", "Validity",
     "assembly_modes", "plan_assembly_change", "volume_fixed_orientation",
     "volume_bounded_orientation", "adaptive_volume", "position_masks", "grid_summary",
-    "load_config", "run_config", "Config", "SgpgridError", "errors", "paper",
+    "load_config", "run_config", "Config", "sweep", "SweepDataset", "SgpgridError", "errors",
+    "paper",
 }  # fmt: skip
 HEAVY = ("numba", "scipy", "zarr", "matplotlib", "dask", "numcodecs", "yaml", "tqdm")
 EXAMPLES = re.compile(r"^\s*Examples\n\s*-{8,}\s*$", re.MULTILINE)

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sgpgrid.app.sweep.measures import MEASURES, OK
+from sgpgrid.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,22 @@ class SweepDataset:
         Why a design is not ``ok`` ("" where it is).
     attrs : dict
         The sweep's definition and provenance (JSON types).
+
+    Examples
+    --------
+    What :func:`sgpgrid.sweep` returns; here a sweep over the paper's longest leg:
+
+    >>> import sgpgrid
+    >>> base = {"mechanism": {"preset": "paper33", "leg_limits": [0.917823, 2.134458]},
+    ...         "grid": {"x": [-3, 3], "y": [-3, 3], "z": [0, 2], "alpha": [-30, 30],
+    ...                  "beta": [-30, 30], "gamma": [-30, 30], "n": 5}}
+    >>> ds = sgpgrid.sweep(base, {"mechanism.leg_limits[1]": [0.5, 2.1]}, progress=False)
+    >>> ds.status.tolist()
+    ['degenerate', 'ok']
+    >>> str(ds.reason[0])
+    'mechanism.leg_limits: need 0 < leg_min < leg_max, got [0.917823, 0.5]'
+    >>> ds.label("volume_positive")
+    'position volume, positive aspect (Table 2) (unit^3)'
     """
 
     dims: tuple[str, ...]
@@ -65,6 +82,19 @@ class SweepDataset:
     def ok(self) -> np.ndarray:
         """Boolean array of :attr:`shape`: the designs analysed."""
         return self.status == OK
+
+    def to_xarray(self):
+        """The dataset as an ``xarray.Dataset`` (xarray must be installed): the measures,
+        ``status`` and ``reason`` as variables, the parameters as coordinates."""
+        try:
+            import xarray as xr
+        except ImportError:
+            raise InputError("to_xarray needs xarray: pip install xarray") from None
+        coords = {d: (d, self.coords[d]) for d in self.dims}
+        coords |= {p: (self.dims, self.values[p]) for p in self.parameters if p not in self.dims}
+        data = {name: (self.dims, values) for name, values in self.measures.items()}
+        data |= {"status": (self.dims, self.status), "reason": (self.dims, self.reason)}
+        return xr.Dataset(data, coords=coords, attrs={"name": self.attrs.get("name", "")})
 
     def label(self, name: str) -> str:
         """A person's label for a measure or parameter, with its unit."""
