@@ -22,7 +22,6 @@ bounds (base and platform radius, both half angles, stroke):
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import subprocess
@@ -80,9 +79,15 @@ def task_rate(n: int, count: int, workers: int) -> dict:
         figures = len(sweep_figures(run.dataset, Path(tmp) / "figures"))
         figure_seconds = time.perf_counter() - started
     ds = run.dataset
-    return {"n": n, "designs": count, "seconds": seconds, "ok": int(ds.ok.sum()),
-            "engine_seconds": float(ds.measures["seconds"][ds.ok].sum()),
-            "figures": figures, "figure_seconds": figure_seconds}  # fmt: skip
+    return {
+        "n": n,
+        "designs": count,
+        "seconds": seconds,
+        "ok": int(ds.ok.sum()),
+        "engine_seconds": float(ds.measures["seconds"][ds.ok].sum()),
+        "figures": figures,
+        "figure_seconds": figure_seconds,
+    }
 
 
 def task_overhead(n: int, count: int, repeats: int) -> dict:
@@ -106,14 +111,19 @@ def task_overhead(n: int, count: int, repeats: int) -> dict:
             if part == "engine":
                 started = time.perf_counter()
                 for mechanism, grid in designs:
-                    measure_design(mechanism, grid, fixed_orientation=spec.fixed_orientation,
-                                   margin_samples=spec.margin_samples)  # fmt: skip
+                    measure_design(
+                        mechanism,
+                        grid,
+                        fixed_orientation=spec.fixed_orientation,
+                        margin_samples=spec.margin_samples,
+                    )
                 engine.append(time.perf_counter() - started)
             else:
                 with tempfile.TemporaryDirectory(prefix="sgpgrid-sweep-") as tmp:
                     started = time.perf_counter()
-                    run_sweep(_spec(n, count, 1, f"{tmp}/out"), workers=1, progress=False,
-                              figures=False)  # fmt: skip
+                    run_sweep(
+                        _spec(n, count, 1, f"{tmp}/out"), workers=1, progress=False, figures=False
+                    )
                     sweep.append(time.perf_counter() - started)
     return {"n": n, "designs": count, "valid": len(designs), "engine": engine, "sweep": sweep}
 
@@ -126,13 +136,20 @@ def task_run_loop(n: int, count: int) -> dict:
     times = []
     with tempfile.TemporaryDirectory(prefix="sgpgrid-runs-") as tmp:
         for task in design_tasks(spec, None):
-            mapping = {**task.mapping, "name": f"d{task.index}", "output": f"{tmp}/d{task.index}",
-                       "stages": ["evaluate", "label", "volume"]}  # fmt: skip
+            mapping = {
+                **task.mapping,
+                "name": f"d{task.index}",
+                "output": f"{tmp}/d{task.index}",
+                "stages": ["evaluate", "label", "volume"],
+            }
             path = Path(tmp) / f"d{task.index}.yaml"
             path.write_text(yaml.safe_dump(mapping))
             started = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "sgpgrid", "run", str(path), "--quiet"],
-                                  cwd=tmp, capture_output=True)  # fmt: skip
+            done = subprocess.run(
+                [sys.executable, "-m", "sgpgrid", "run", str(path), "--quiet"],
+                cwd=tmp,
+                capture_output=True,
+            )
             times.append(time.perf_counter() - started)
             if done.returncode not in (0, 2):
                 raise RuntimeError(done.stderr.decode()[-2000:])
@@ -149,8 +166,13 @@ def task_cluster(n: int, count: int, repeats: int) -> dict:
     from sgpgrid.app.sweep.run import run_sweep
 
     started = time.perf_counter()
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})  # fmt: skip
+    cluster = LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        env={"NUMBA_NUM_THREADS": "1"},
+    )
     client = Client(cluster)
     _warm(client=client)
     startup = time.perf_counter() - started
@@ -186,8 +208,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     q = args.quick
     blocks = [_rates(args.designs if not q else 40, q), _overhead(q), _run_loop(q), _cluster(q)]
-    write_tables("sweep", "Design sweeps (issue 19): semi-regular 6-6 designs on Table 2 grids",
-                 blocks, NOTE)  # fmt: skip
+    write_tables(
+        "sweep", "Design sweeps (issue 19): semi-regular 6-6 designs on Table 2 grids", blocks, NOTE
+    )
     return 0
 
 
@@ -205,12 +228,32 @@ def _rates(designs: int, quick: bool):
             if n != 16
             else f"{r['seconds'] / 60:.2f} min for {count} (target <= 5 min per 1,000)"
         )
-        rows.append([f"{n}^6", count, r["ok"], f"{r['seconds']:.1f} s", f"{count / r['seconds']:.2f}",
-                     f"{r['engine_seconds'] / r['ok'] * 1e3:.0f} ms" if r["ok"] else "-",
-                     r["peak_rss_mb"], f"{r['figures']} in {r['figure_seconds']:.1f} s", target,
-                     load])  # fmt: skip
-    header = ["grid", "designs", "ok", "sweep wall time", "designs/s", "engine time per design (one thread)",
-              "peak RSS MB", "figures", "target", "load before (1, 5, 15 min)"]  # fmt: skip
+        rows.append(
+            [
+                f"{n}^6",
+                count,
+                r["ok"],
+                f"{r['seconds']:.1f} s",
+                f"{count / r['seconds']:.2f}",
+                f"{r['engine_seconds'] / r['ok'] * 1e3:.0f} ms" if r["ok"] else "-",
+                r["peak_rss_mb"],
+                f"{r['figures']} in {r['figure_seconds']:.1f} s",
+                target,
+                load,
+            ]
+        )
+    header = [
+        "grid",
+        "designs",
+        "ok",
+        "sweep wall time",
+        "designs/s",
+        "engine time per design (one thread)",
+        "peak RSS MB",
+        "figures",
+        "target",
+        "load before (1, 5, 15 min)",
+    ]
     return "1. Designs per second, LHS designs, 2 threads", header, rows
 
 
@@ -218,11 +261,28 @@ def _overhead(quick: bool):
     load = _load()
     r = _child("overhead", {"n": 16, "count": 10 if quick else 100, "repeats": 2 if quick else 4})
     engine, sweep = statistics.median(r["engine"]), statistics.median(r["sweep"])
-    row = [f"{r['n']}^6", r["designs"], r["valid"], f"{engine:.2f} s", f"{sweep:.2f} s",
-           f"{100 * (sweep / engine - 1):+.1f} % (target <= 10 %)",
-           " / ".join(f"{e:.2f}" for e in r["engine"]), " / ".join(f"{s:.2f}" for s in r["sweep"]), load]  # fmt: skip
-    header = ["grid", "designs", "valid designs", "engine alone, median", "sweep, median",
-              "overhead", "engine runs (s)", "sweep runs (s)", "load before"]  # fmt: skip
+    row = [
+        f"{r['n']}^6",
+        r["designs"],
+        r["valid"],
+        f"{engine:.2f} s",
+        f"{sweep:.2f} s",
+        f"{100 * (sweep / engine - 1):+.1f} % (target <= 10 %)",
+        " / ".join(f"{e:.2f}" for e in r["engine"]),
+        " / ".join(f"{s:.2f}" for s in r["sweep"]),
+        load,
+    ]
+    header = [
+        "grid",
+        "designs",
+        "valid designs",
+        "engine alone, median",
+        "sweep, median",
+        "overhead",
+        "engine runs (s)",
+        "sweep runs (s)",
+        "load before",
+    ]
     return (
         "2. The sweep against the engine alone, one thread, the same designs (alternating)",
         header,
@@ -235,10 +295,22 @@ def _run_loop(quick: bool):
     r = _child("run_loop", {"n": 16, "count": 3 if quick else 10})
     per_run = statistics.median(r["runs"])
     per_sweep = r["sweep"] / r["designs"]
-    row = [f"{r['n']}^6", r["designs"], f"{per_run:.2f} s", f"{per_sweep:.3f} s",
-           f"{per_run / per_sweep:.0f}x", load]  # fmt: skip
-    header = ["grid", "designs", "`sgpgrid run` per design (median, a process each)",
-              "sweep per design (2 threads)", "run loop / sweep", "load before"]  # fmt: skip
+    row = [
+        f"{r['n']}^6",
+        r["designs"],
+        f"{per_run:.2f} s",
+        f"{per_sweep:.3f} s",
+        f"{per_run / per_sweep:.0f}x",
+        load,
+    ]
+    header = [
+        "grid",
+        "designs",
+        "`sgpgrid run` per design (median, a process each)",
+        "sweep per design (2 threads)",
+        "run loop / sweep",
+        "load before",
+    ]
     return "3. Against a loop of `sgpgrid run` processes (evaluate, label, volume)", header, [row]
 
 
@@ -246,10 +318,24 @@ def _cluster(quick: bool):
     load = _load()
     r = _child("cluster", {"n": 16, "count": 20 if quick else 200, "repeats": 2 if quick else 3})
     threads, dask = statistics.median(r["threads"]), statistics.median(r["dask"])
-    row = [f"{r['n']}^6", r["designs"], f"{threads:.1f} s", f"{dask:.1f} s",
-           f"{dask / threads:.2f}x (target <= 1.3x)", f"{r['startup']:.1f} s", load]  # fmt: skip
-    header = ["grid", "designs", "2 threads, median", "LocalCluster 2 x 1, median",
-              "LocalCluster / threads", "cluster start and warm-up (not counted)", "load before"]  # fmt: skip
+    row = [
+        f"{r['n']}^6",
+        r["designs"],
+        f"{threads:.1f} s",
+        f"{dask:.1f} s",
+        f"{dask / threads:.2f}x (target <= 1.3x)",
+        f"{r['startup']:.1f} s",
+        load,
+    ]
+    header = [
+        "grid",
+        "designs",
+        "2 threads, median",
+        "LocalCluster 2 x 1, median",
+        "LocalCluster / threads",
+        "cluster start and warm-up (not counted)",
+        "load before",
+    ]
     return "4. A Dask LocalCluster against threads, the same designs (alternating)", header, [row]
 
 

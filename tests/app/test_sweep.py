@@ -284,3 +284,17 @@ def test_python_api(tmp_path):
         sgpgrid.sweep(base, [("grid.n", [5])])
     spec = sweep_from_dict({"base": base, "parameters": {"grid.n": [5]}})
     assert spec.output is None and spec.name == "sweep"
+
+
+def test_a_failed_design_runs_again(tmp_path):
+    """Only ok and degenerate records are final: a design that failed (a store another
+    process held, a full disk) is analysed again by the next run."""
+    path = _sweep(tmp_path, {"grid.z[1]": [1.6, 2.0]})
+    first = run_sweep(load_sweep(path), progress=False, figures=False)
+    logged = records.read_log(tmp_path / "out")
+    with records.DesignLog(tmp_path / "out") as log:
+        log.append({**logged[1], "status": "failed", "reason": "disk full", "measures": {}})
+    assert records.read_log(tmp_path / "out")[1]["status"] == "failed"
+    again = run_sweep(load_sweep(path), progress=False, figures=False)
+    assert (again.reused, again.computed) == (1, 1)
+    _same(again.dataset, first.dataset)

@@ -23,6 +23,7 @@ from tqdm.auto import tqdm
 from sgpgrid._jit import num_threads
 from sgpgrid.app.sweep import records
 from sgpgrid.app.sweep.dataset import SweepDataset, dataset_from_records
+from sgpgrid.app.sweep.measures import DEGENERATE, OK
 from sgpgrid.app.sweep.spec import SweepSpec
 from sgpgrid.app.sweep.task import DesignTask, run_design
 from sgpgrid.store import writer_lock
@@ -30,6 +31,7 @@ from sgpgrid.store.executor import Execution
 
 DASK_RETRIES = 3
 STORES = "stores"
+FINAL = (OK, DEGENERATE)  # what a rerun keeps; a failed design runs again
 
 
 @dataclass
@@ -63,20 +65,9 @@ def run_sweep(
     """Run (or resume) ``spec``; its :class:`SweepRun`. docs/sweeps.md."""
     Execution(workers, progress, client)  # the options' checks, before anything is written
     with ExitStack() as stack:
-        if spec.output is None:
-            stores = stack.enter_context(tempfile.TemporaryDirectory(prefix="sgpgrid-sweep-"))
-            done: dict[int, dict] = {}
-            log = None
-        else:
-            stack.enter_context(writer_lock(spec.output))
-            reuse = records.check_manifest(
-                spec.output, spec.definition(), spec.definition_hash(), overwrite=overwrite
-            )
-            stores = str(spec.output / STORES)
-            done = records.read_log(spec.output) if reuse else {}
-            log = stack.enter_context(records.DesignLog(spec.output))
+        stores, earlier, log = _output_of(spec, stack, overwrite)
         tasks = design_tasks(spec, stores)
-        done = {i: r for i, r in done.items() if i < len(tasks) and r.get("key") == tasks[i].key}
+        done = _reusable(earlier, tasks)
         pending = [t for t in tasks if t.index not in done]
         reused = len(done)
         bar = tqdm(total=len(tasks), initial=reused, desc=f"sweep {spec.name}", unit="design",
@@ -90,6 +81,30 @@ def run_sweep(
     dataset = dataset_from_records(spec, [done[i] for i in range(len(tasks))])
     files = [] if spec.output is None else write_outputs(dataset, spec.output, figures=figures)
     return SweepRun(dataset, files, len(pending), reused)
+
+
+def _output_of(spec: SweepSpec, stack: ExitStack, overwrite: bool):
+    """The design stores' directory, the records an earlier run left and the design log
+    (None without an output: a temporary directory, nothing earlier, no log)."""
+    if spec.output is None:
+        return stack.enter_context(tempfile.TemporaryDirectory(prefix="sgpgrid-sweep-")), {}, None
+    stack.enter_context(writer_lock(spec.output))
+    reuse = records.check_manifest(
+        spec.output, spec.definition(), spec.definition_hash(), overwrite=overwrite
+    )
+    earlier = records.read_log(spec.output) if reuse else {}
+    log = stack.enter_context(records.DesignLog(spec.output))
+    return str(spec.output / STORES), earlier, log
+
+
+def _reusable(earlier: dict[int, dict], tasks: list[DesignTask]) -> dict[int, dict]:
+    """The earlier records still valid: the same design, and final (a failed design, say
+    on a store another process held, runs again)."""
+    return {
+        i: r
+        for i, r in earlier.items()
+        if i < len(tasks) and r.get("key") == tasks[i].key and r.get("status") in FINAL
+    }
 
 
 def design_tasks(spec: SweepSpec, stores: str | None) -> list[DesignTask]:
