@@ -94,7 +94,8 @@ def _output_of(spec: SweepSpec, stack: ExitStack, overwrite: bool):
     )
     earlier = records.read_log(spec.output) if reuse else {}
     log = stack.enter_context(records.DesignLog(spec.output))
-    return str(spec.output / STORES), earlier, log
+    # absolute: a Dask worker need not share this process's working directory
+    return str((spec.output / STORES).resolve()), earlier, log
 
 
 def _reusable(earlier: dict[int, dict], tasks: list[DesignTask]) -> dict[int, dict]:
