@@ -123,7 +123,7 @@ def _measure_panel(ax, dataset: SweepDataset, parameter: str, name: str, legend:
     if not np.isfinite(values).any():
         no_data(ax, "no ok design with a value")
         return
-    if dataset.is_grid:
+    if dataset.is_grid and parameter in dataset.dims:
         _grid_lines(ax, dataset, parameter, values, legend)
     else:
         _design_scatter(ax, np.ravel(dataset.values[parameter]), values.ravel())
@@ -186,8 +186,8 @@ def pareto_figure(
     x, y : str
         Two measures (e.g. ``volume_largest_positive``, ``volume_largest_negative``).
     count : int
-        At most this many designs of the front are named (:func:`~sgpgrid.app.sweep.pareto.
-        best_designs`: spread along it).
+        At most this many designs of the front are named (:func:`best_designs`: spread along
+        it).
 
     Returns
     -------
@@ -201,8 +201,8 @@ def pareto_figure(
 
     Notes
     -----
-    Every ok design with both measures is a grey point; the front (:func:`~sgpgrid.app.sweep.
-    pareto.pareto_front`) is joined in red; each named design carries a number, and the key
+    Every ok design with both measures is a grey point; the front (:func:`pareto_front`) is
+    joined in red; each named design carries a number, and the key
     beside the axes gives its parameter values and its ``(x, y)``.
 
     Examples

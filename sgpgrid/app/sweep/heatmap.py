@@ -67,7 +67,28 @@ def default_pair(dataset: SweepDataset, x=None, y=None) -> tuple[str, str]:
 
 
 def heat_map_data(dataset: SweepDataset, x=None, y=None, measure="volume_positive"):
-    """The array :func:`heat_map` draws (see there), as a :class:`HeatMapData`.
+    """The array :func:`heat_map` draws.
+
+    Parameters
+    ----------
+    dataset, x, y, measure
+        As for :func:`heat_map`.
+
+    Returns
+    -------
+    HeatMapData
+        A grid sweep: the measure over ``x`` and ``y`` (``values[i, j]`` at the ``i``-th
+        coordinate of ``x`` and ``j``-th of ``y``, in the dataset's order), the median over
+        the other parameters (NaN where none of their designs is ok). A sample of at least
+        :data:`FEW_DESIGNS` ok designs with a finite measure: ``b x b`` bins, ``b`` the
+        integer part of ``sqrt(n / 2)`` within 2 and :data:`MAX_BINS`, regular over the
+        designs' range; a design at ``v`` is in bin ``i`` when ``edges[i] <= v <
+        edges[i + 1]`` (the last bin closed). Fewer designs: the designs themselves.
+
+    Raises
+    ------
+    InputError
+        As for :func:`heat_map`.
 
     Examples
     --------
@@ -88,7 +109,7 @@ def heat_map_data(dataset: SweepDataset, x=None, y=None, measure="volume_positiv
     """
     x, y = default_pair(dataset, x, y)
     values = measure_values(dataset, check_measure(dataset, measure))
-    if dataset.is_grid:
+    if dataset.is_grid and x in dataset.dims and y in dataset.dims:
         return _grid_data(dataset, x, y, values)
     xs, ys = (np.ravel(dataset.values[p]).astype(np.float64) for p in (x, y))
     values = values.ravel()

@@ -147,6 +147,8 @@ def design_label(dataset: SweepDataset, index: int, separator: str = ", ") -> st
         raise InputError(f"a design's index must be an integer, got {index!r}")
     if not 0 <= index < size:
         raise InputError(f"design index {index} is outside the dataset's {size} designs")
+    if not isinstance(separator, str):
+        raise InputError(f"separator must be a str, got {separator!r}")
     parts = [f"{p}={float(np.ravel(dataset.values[p])[index]):.4g}" for p in dataset.parameters]
     text = separator.join(parts)
     if dataset.is_grid:
