@@ -240,8 +240,20 @@ def test_heat_map_data_of_a_grid_is_the_median_over_the_other_parameters(pair):
         assert np.isnan(data.values).sum() == 1
 
 
-def test_heat_map_data_of_a_sample_is_the_median_per_bin():
+def _lattice_dataset():
+    """design_dataset with stroke and base_radius on a lattice of the bins' edges (0, 1/4 ..
+    1: 37 ok designs make 4 x 4 bins), so that designs sit on the edges."""
     ds = design_dataset()
+    rng = np.random.default_rng(5)
+    values = dict(ds.values)
+    for name in ("stroke", "base_radius"):
+        values[name] = np.r_[0.0, 1.0, rng.integers(0, 5, 38) / 4]
+    return dataclasses.replace(ds, values=values)
+
+
+@pytest.mark.parametrize("lattice", [False, True])
+def test_heat_map_data_of_a_sample_is_the_median_per_bin(lattice):
+    ds = _lattice_dataset() if lattice else design_dataset()
     data = H.heat_map_data(ds, "stroke", "base_radius", "volume_negative")
     ok = ds.ok
     x, y, v = (
