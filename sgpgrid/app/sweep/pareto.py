@@ -37,11 +37,12 @@ def pareto_front(x, y, ok=None) -> np.ndarray:
     Raises
     ------
     InputError
-        If the arrays are not numeric or their shapes differ.
+        If the arrays are not numeric, their shapes differ, or ``ok`` is not a boolean array
+        of their shape.
 
     Notes
     -----
-    One sort, O(n log n): by ``x`` descending, then ``y`` descending. A design is on the
+    O(n log n), a sort by ``x`` descending, then ``y`` descending: a design is on the
     front when its ``y`` is the largest among the designs of its ``x`` and larger than every
     ``y`` of a larger ``x``. NaN and infinite values are left out first.
 
@@ -77,7 +78,7 @@ def pareto_front(x, y, ok=None) -> np.ndarray:
     running = np.maximum.accumulate(ys)
     # the largest y among strictly larger x: the running maximum just before the run starts
     before = np.r_[-np.inf, running[np.flatnonzero(first)[1:] - 1]]
-    on_front = (ys == best_y) & ((best_y > before[group]) | (group == 0))
+    on_front = (ys == best_y) & (best_y > before[group])  # finite values: > -inf
     front = index[on_front]
     keys = np.lexsort((front, x.ravel()[front]))  # x ascending, equal points by index
     return front[keys].astype(np.int64)
