@@ -1,7 +1,9 @@
-"""Sections of a run configuration that describe the workspace: the mechanism, the grid and
-the chunks, and the checks every section shares (finite numbers, vectors, angle ranges).
+"""Sections of a run configuration that describe the workspace: the grid and the chunks, and
+the checks every section shares (finite numbers, vectors, angle ranges).
 
-Each parser raises one-line ConfigErrors through :class:`ConfigErrors` (file, key, problem).
+The mechanism section is in :mod:`sgpgrid.app.config_mechanism` (``mechanism_section`` and
+``PRESETS`` are still importable from here). Each parser raises one-line ConfigErrors
+through :class:`ConfigErrors` (file, key, problem).
 """
 
 from __future__ import annotations
@@ -9,15 +11,11 @@ from __future__ import annotations
 import math
 import sys
 
-from sgpgrid import paper
-from sgpgrid.errors import ConfigError, GridError, MechanismError
-from sgpgrid.model import Mechanism
+from sgpgrid.errors import ConfigError, GridError
 from sgpgrid.workspace import AXES, Grid
 from sgpgrid.workspace.grid import cell_count_problem, short_repr
 
-PRESETS = {"paper33": Mechanism.paper}
 MAX_NODES = 100_000  # per axis; far beyond any grid that fits a disk, and safe from overflow
-_MECH_KEYS = {"preset", "base", "platform", "leg_limits", "name"}
 _GRID_KEYS = set(AXES) | {"n", "orientation"}
 ANGLE_LIMITS = {"alpha": 180, "beta": 90, "gamma": 180}  # degrees: one turn, beta half of one
 
@@ -65,49 +63,6 @@ def check_degrees(value: float, axis: str, key: str, err: ConfigErrors) -> None:
     limit = ANGLE_LIMITS[axis]
     if abs(value) > limit:
         raise err(key, f"{axis} must lie within [-{limit}, {limit}] degrees, got {value:g}")
-
-
-def mechanism_section(data, err: ConfigErrors) -> Mechanism:
-    if not isinstance(data, dict):
-        raise err("mechanism", "must be a mapping with 'preset' or 'base' and 'platform'")
-    err.unknown_keys("mechanism", data, _MECH_KEYS)
-    limits = data.get("leg_limits", list(paper.LEG_LIMITS))
-    leg_min, leg_max = vector(limits, 2, "mechanism.leg_limits", err)
-    if not 0 < leg_min < leg_max:
-        raise err(
-            "mechanism.leg_limits", f"need 0 < leg_min < leg_max, got [{leg_min:g}, {leg_max:g}]"
-        )
-    if "preset" in data:
-        if "base" in data or "platform" in data:
-            raise err("mechanism", "give either 'preset' or 'base' and 'platform', not both")
-        preset = data["preset"]
-        if not isinstance(preset, str) or preset not in PRESETS:
-            raise err(
-                "mechanism.preset",
-                f"unknown preset {short_repr(preset)}; choose from {list(PRESETS)}",
-            )
-        m = PRESETS[preset]()
-        anchors, name = {"base": m.base, "platform": m.platform}, preset
-    else:
-        anchors, name = _anchor_rows(data, err), data.get("name", "custom")
-        if not isinstance(name, str):
-            raise err("mechanism.name", f"must be a string, got {short_repr(name)}")
-    try:
-        return Mechanism(anchors["base"], anchors["platform"], leg_min, leg_max, name=name)
-    except MechanismError as exc:  # degenerate geometry: the message says which legs or body
-        raise err("mechanism", str(exc)) from None
-
-
-def _anchor_rows(data: dict, err: ConfigErrors) -> dict[str, list[list[float]]]:
-    if "base" not in data or "platform" not in data:
-        raise err("mechanism", "needs 'preset', or both 'base' and 'platform' (6 points each)")
-    anchors = {}
-    for part in ("base", "platform"):
-        rows = data[part]
-        if not isinstance(rows, list) or len(rows) != 6:
-            raise err(f"mechanism.{part}", "must be a list of 6 points [x, y, z], one per leg")
-        anchors[part] = [vector(r, 3, f"mechanism.{part}[{i}]", err) for i, r in enumerate(rows)]
-    return anchors
 
 
 def grid_section(data, err: ConfigErrors) -> Grid:
@@ -189,3 +144,13 @@ def chunks_section(value, grid: Grid, err: ConfigErrors) -> tuple[int, ...] | No
         if isinstance(c, bool) or not isinstance(c, int) or c < 1:
             raise err("chunks", f"must be positive integers, got {short_repr(c)}")
     return tuple(min(c, n) for c, n in zip(value, grid.n, strict=True))
+
+
+def __getattr__(name: str):
+    """``mechanism_section`` and ``PRESETS``, moved to config_mechanism (which imports this
+    module, so they are looked up on first use rather than imported above)."""
+    if name in ("mechanism_section", "PRESETS"):
+        from sgpgrid.app import config_mechanism
+
+        return getattr(config_mechanism, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -13,6 +13,7 @@ import numpy as np
 
 from sgpgrid import paper
 from sgpgrid.errors import InputError, MechanismError
+from sgpgrid.model import families
 from sgpgrid.model.geometry import checked_anchors, checked_leg_limits, degeneracy
 from sgpgrid.model.octahedral import Octahedral, detect_octahedral
 
@@ -122,8 +123,14 @@ class Mechanism:
         return self.__dict__["_octahedral"]
 
     @classmethod
-    def paper(cls) -> Mechanism:
-        """The paper's symmetric 3-3 platform (Eq. 15) with the leg limits of Eq. 16.
+    def paper(cls, *, base_size=None, platform_size=None, leg_limits=paper.LEG_LIMITS):
+        """The paper's 3-3 platform (Eq. 15), optionally scaled (docs/model.md, section 16.1).
+
+        ``base_size`` and ``platform_size`` are the equilateral triangles' sides (None: the
+        paper's, 2 / 3**0.25 and 0.6 of it), ``leg_limits`` is ``(leg_min, leg_max)``; with no
+        arguments, exactly the paper's platform and leg limits (Eq. 16). MechanismError for a
+        size that is not a positive finite number or bad limits
+        (:func:`sgpgrid.model.families.paper33_anchors`).
 
         Examples
         --------
@@ -131,9 +138,48 @@ class Mechanism:
         >>> mech = Mechanism.paper()
         >>> mech.name, mech.leg_min, mech.leg_max
         ('paper33', 0.917823, 2.134458)
+        >>> big = Mechanism.paper(base_size=3.0, leg_limits=(1.0, 3.0))
+        >>> float(abs(big.base[0, 0]) * 2), big.leg_max, big.octahedral is not None
+        (3.0, 3.0, True)
         """
-        base, platform = paper.anchors()
-        return cls(base, platform, *paper.LEG_LIMITS, name="paper33")
+        base, platform = families.paper33_anchors(base_size, platform_size)
+        return cls(base, platform, *families.leg_limits_pair(leg_limits), name="paper33")
+
+    @classmethod
+    def semi_regular(
+        cls,
+        base_radius,
+        platform_radius,
+        base_half_angle,
+        platform_half_angle,
+        leg_limits,
+        *,
+        name="semi_regular",
+    ) -> Mechanism:
+        """The semi-regular 6-6 hexapod: anchor pairs on two circles (docs/model.md, section 16.2).
+
+        Base pairs centred at 0, 120 and 240 degrees, platform pairs at 60, 180 and 300, on
+        circles of ``base_radius`` and ``platform_radius`` about the origins of {O} and {M};
+        the half angles (radians, in [0, pi/3)) are half each pair's angular separation, and
+        each platform anchor is joined to the nearer base anchor of the neighbouring pair
+        (the formula: :func:`sgpgrid.model.families.semi_regular_anchors`). ``leg_limits`` is
+        ``(leg_min, leg_max)``, ``name`` the label a workspace records. MechanismError for
+        bad parameters or limits, or a geometry singular at every pose.
+
+        Examples
+        --------
+        >>> import math
+        >>> from sgpgrid import Mechanism
+        >>> mech = Mechanism.semi_regular(1.0, 0.6, math.radians(10), math.radians(20), (0.8, 1.6))
+        >>> mech.name, mech.octahedral is None, mech.base.shape
+        ('semi_regular', True, (6, 3))
+        >>> mech.ik([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).round(6)  # the home pose: all legs equal
+        array([1.149247, 1.149247, 1.149247, 1.149247, 1.149247, 1.149247])
+        """
+        base, platform = families.semi_regular_anchors(
+            base_radius, platform_radius, base_half_angle, platform_half_angle
+        )
+        return cls(base, platform, *families.leg_limits_pair(leg_limits), name=name)
 
     # -- kinematics -------------------------------------------------------------------------
     # ik, det_b, det_k, aspect and state raise InputError for poses that are not a finite
