@@ -187,6 +187,23 @@ def _bad_calls():
         "Mechanism leg_max inf": lambda p: sg.Mechanism(base, platform, 1.0, INF),
         "Mechanism name not a string": lambda p: sg.Mechanism(base, platform, name=3),
         "Mechanism.from_dict of a list": lambda p: sg.Mechanism.from_dict([1, 2]),
+        "Mechanism.paper negative base_size": lambda p: sg.Mechanism.paper(base_size=-1.0),
+        "Mechanism.paper platform_size of a string": lambda p: sg.Mechanism.paper(
+            platform_size="big"
+        ),
+        "Mechanism.paper leg_limits of a number": lambda p: sg.Mechanism.paper(leg_limits=2.0),
+        "Mechanism.semi_regular NaN radius": lambda p: sg.Mechanism.semi_regular(
+            NAN, 0.5, 0.1, 0.2, (1.0, 2.0)
+        ),
+        "Mechanism.semi_regular zero radius": lambda p: sg.Mechanism.semi_regular(
+            1.0, 0.0, 0.1, 0.2, (1.0, 2.0)
+        ),
+        "Mechanism.semi_regular half angle pi/3": lambda p: sg.Mechanism.semi_regular(
+            1.0, 0.5, np.pi / 3, 0.2, (1.0, 2.0)
+        ),
+        "Mechanism.semi_regular leg_limits None": lambda p: sg.Mechanism.semi_regular(
+            1.0, 0.5, 0.1, 0.2, None
+        ),
         "Mechanism.from_dict missing keys": lambda p: sg.Mechanism.from_dict({"base": base}),
         "ik of a string": lambda p: p["mech"].ik("pose"),
         "ik shape (5,)": lambda p: p["mech"].ik(np.zeros(5)),
