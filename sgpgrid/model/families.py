@@ -237,18 +237,33 @@ def _circle(radius, angles) -> np.ndarray:
 
 
 # -- checks ------------------------------------------------------------------------------------
+def _as_float(value) -> float | None:
+    """A real number as a float (an integer too large for one is inf), else None."""
+    if isinstance(value, bool) or not isinstance(value, Real):
+        return None
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
+
+
+def _shown(value) -> str:
+    number = _as_float(value)
+    return type(value).__name__ if number is None else repr(number)
+
+
 def _positive(value, what: str) -> str | None:
     """Negative, NaN, inf or not a number; 0 is left to the degeneracy check (one point)."""
-    if isinstance(value, bool) or not isinstance(value, Real) or not 0 <= value < math.inf:
-        shown = value if isinstance(value, Real) else type(value).__name__
-        return f"must be a positive finite number ({what}), got {shown}"
+    number = _as_float(value)
+    if number is None or not 0 <= number < math.inf:
+        return f"must be a positive finite number ({what}), got {_shown(value)}"
     return None
 
 
 def _half_angle(value) -> str | None:
-    if isinstance(value, bool) or not isinstance(value, Real) or not 0 <= value < MAX_HALF_ANGLE:
-        shown = value if isinstance(value, Real) else type(value).__name__
-        return f"must be a number in [0, pi/3) radians ([0, 60) degrees), got {shown}"
+    number = _as_float(value)
+    if number is None or not 0 <= number < MAX_HALF_ANGLE:
+        return f"must be a number in [0, pi/3) radians ([0, 60) degrees), got {_shown(value)}"
     return None
 
 

@@ -312,3 +312,12 @@ def test_a_paper33_family_run_gives_the_presets_volumes_and_table_1(tmp_path):
     assert np.count_nonzero(states == 1) == cells
     positive = reports[0]["positive"]
     assert (positive["position_cells"], positive["position_cells_largest"]) == (cells, filtered)
+
+
+def test_the_section_is_still_importable_from_config_sections():
+    from sgpgrid.app import config_mechanism, config_sections
+
+    assert config_sections.mechanism_section is config_mechanism.mechanism_section
+    assert config_sections.PRESETS is config_mechanism.PRESETS
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        config_sections.nothing  # noqa: B018

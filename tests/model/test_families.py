@@ -5,6 +5,7 @@ is built from paper.BASE_POINTS by label, sizes and angles are measured back (no
 chords), and a scaled paper33 is checked through the states of scaled poses.
 """
 
+import doctest
 import math
 
 import numpy as np
@@ -216,6 +217,8 @@ GOOD |= {"platform_half_angle": 0.3, "leg_limits": (0.9, 2.0)}
         ({"platform_radius": math.nan}, "platform_radius: must be a positive finite"),
         ({"base_radius": math.inf}, "base_radius: must be a positive finite"),
         ({"base_radius": "one"}, "base_radius: must be a positive finite number .*got str"),
+        ({"base_radius": 10**400}, "base_radius: must be a positive finite number .*got inf"),
+        ({"base_half_angle": 10**400}, "base_half_angle: must be a number in .*got inf"),
         ({"platform_radius": True}, "platform_radius: must be a positive"),
         ({"base_radius": 0.0}, "base_radius: base: the anchors lie on one line"),
         ({"platform_radius": 1e-12}, "platform_radius: platform: the anchors lie on one line"),
@@ -272,3 +275,35 @@ def test_any_semi_regular_parameters_give_anchors_or_a_mechanism_error(rb, rp, h
     else:
         with pytest.raises(MechanismError, match=f"^{problem[0]}: "):
             families.semi_regular_anchors(rb, rp, hb * DEG, hp * DEG)
+
+
+def test_the_modules_examples_pass():
+    """families.py is not a top-level name, so tests/test_public_api.py does not run these."""
+    runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
+    for test in doctest.DocTestFinder().find(families, "families", globs={}):
+        runner.run(test)
+    result = runner.summarize(verbose=False)
+    assert result.failed == 0 and result.attempted >= 15
+
+
+# finite sizes beyond 1e30 are left out: the model accepts any finite anchors, whose squares
+# may overflow (numpy then warns); an integer too large for a float is kept (inf, refused)
+NUMBERS = st.floats(-1e30, 1e30) | st.sampled_from([math.nan, math.inf, -math.inf, 10**400])
+ANYTHING = (
+    NUMBERS | st.integers(-(10**30), 10**30) | st.none() | st.booleans() | st.text(max_size=5)
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.tuples(ANYTHING, ANYTHING, ANYTHING, ANYTHING), st.tuples(ANYTHING, ANYTHING))
+def test_any_arguments_give_a_mechanism_or_a_mechanism_error(semi, sizes):
+    for make in (
+        lambda: Mechanism.semi_regular(*semi, paper.LEG_LIMITS),
+        lambda: Mechanism.paper(base_size=sizes[0], platform_size=sizes[1]),
+    ):
+        try:
+            mech = make()
+        except MechanismError as exc:
+            assert "\n" not in str(exc) and len(str(exc)) < 400
+        else:
+            assert np.isfinite(mech.base).all() and np.isfinite(mech.platform).all()
