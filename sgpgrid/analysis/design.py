@@ -46,9 +46,11 @@ class DesignMeasures:
         The same, counting only the aspect's largest 6-D component.
     components_positive, components_negative : int
         Face-connected components of each aspect.
-    fixed_volume, fixed_volume_largest : float
-        The positive aspect's position volume at the fixed orientation, of all its cells
-        and of its largest component (Table 1's unfiltered and filtered volumes).
+    fixed_volume_positive, fixed_volume_negative : float
+        Each aspect's position volume at the fixed orientation (Table 1's unfiltered volume;
+        which aspect a design works in at its home orientation depends on its leg order).
+    fixed_volume_largest_positive, fixed_volume_largest_negative : float
+        The same, of the aspect's largest component (Table 1's filtered volume).
     singularity_free_share : float
         The share of the 6-D grid's cells in its largest component (either aspect): the
         biggest region the platform can move through without meeting a singularity.
@@ -65,8 +67,10 @@ class DesignMeasures:
     volume_largest_negative: float
     components_positive: int
     components_negative: int
-    fixed_volume: float
-    fixed_volume_largest: float
+    fixed_volume_positive: float
+    fixed_volume_negative: float
+    fixed_volume_largest_positive: float
+    fixed_volume_largest_negative: float
     singularity_free_share: float
     margin_median_positive: float
     margin_median_negative: float
@@ -188,13 +192,14 @@ def _fixed_volumes(mechanism: Mechanism, grid: Grid, orientation) -> dict:
     fixed = Grid(grid.lower[:3], grid.upper[:3], grid.n[:3], orientation=orientation)
     state, _, _, _ = evaluate_box_counted(mechanism, fixed)
     table = block_components(state).table
-    largest = table.largest(1)
-    all_cells = int(table.cells[table.aspect == 1].sum())
-    largest_cells = int(table.cells[largest - 1]) if largest else 0
-    return {
-        "fixed_volume": all_cells * fixed.cell_volume,
-        "fixed_volume_largest": largest_cells * fixed.cell_volume,
-    }
+    figures = {}
+    for aspect, name in _ASPECTS:
+        largest = table.largest(aspect)
+        cells = int(table.cells[table.aspect == aspect].sum())
+        largest_cells = int(table.cells[largest - 1]) if largest else 0
+        figures[f"fixed_volume_{name}"] = cells * fixed.cell_volume
+        figures[f"fixed_volume_largest_{name}"] = largest_cells * fixed.cell_volume
+    return figures
 
 
 def _stride(cells: int, samples: int) -> int:

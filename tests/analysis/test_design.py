@@ -60,7 +60,7 @@ def test_measures_equal_the_table_functions(mechanism):
     n = 7
     found = measure_design(mechanism, Grid(*zip(*paper.TABLE2_BOUNDS, strict=True), n))
     table2 = volume_bounded_orientation(mechanism, n, progress=False)
-    table1 = volume_fixed_orientation(mechanism, n, progress=False)
+    table1 = {a: volume_fixed_orientation(mechanism, n, aspect=a, progress=False) for a in (1, -1)}
     assert found.volume_positive == table2.positive.volume
     assert found.volume_negative == table2.negative.volume
     assert found.volume_largest_positive == table2.positive.volume_largest
@@ -69,8 +69,10 @@ def test_measures_equal_the_table_functions(mechanism):
     assert found.components_negative == table2.negative.components
     largest = max(table2.positive.cells_6d_largest, table2.negative.cells_6d_largest)
     assert found.singularity_free_share == largest / n**6
-    assert found.fixed_volume == table1.unfiltered_volume
-    assert found.fixed_volume_largest == table1.filtered_volume
+    for aspect, name in ((1, "positive"), (-1, "negative")):
+        assert getattr(found, f"fixed_volume_{name}") == table1[aspect].unfiltered_volume
+        assert getattr(found, f"fixed_volume_largest_{name}") == table1[aspect].filtered_volume
+    assert found.fixed_volume_positive + found.fixed_volume_negative > 0
 
 
 def test_store_and_memory_agree(tmp_path):

@@ -23,6 +23,11 @@ from sgpgrid.app.sweep.dataset import SweepDataset
 from sgpgrid.app.sweep.measures import MEASURES
 
 _MARKDOWN_ROWS = 50  # the markdown table's designs: the best by positive volume
+_SHOWN = (  # the markdown table's measures (the CSV has all)
+    "volume_positive", "volume_negative", "volume_largest_positive", "volume_largest_negative",
+    "fixed_volume_positive", "fixed_volume_negative", "singularity_free_share",
+    "margin_median_positive", "margin_median_negative",
+)  # fmt: skip
 
 
 def write_zarr(dataset: SweepDataset, path: Path) -> Path:
@@ -100,9 +105,7 @@ def write_markdown(dataset: SweepDataset, path: Path) -> Path:
     ok = [r for r in rows if r[header.index("status")] == "ok"]
     key = header.index("volume_positive")
     ok.sort(key=lambda r: -r[key])
-    shown = ["design", *dataset.parameters, "volume_positive", "volume_negative",
-             "volume_largest_positive", "volume_largest_negative", "fixed_volume",
-             "singularity_free_share", "margin_median_positive"]  # fmt: skip
+    shown = ["design", *dataset.parameters, *_SHOWN]
     counts = {s: int(np.count_nonzero(dataset.status == s)) for s in np.unique(dataset.status)}
     lines = [f"# Sweep {dataset.attrs.get('name', '')}", "",
              f"{dataset.status.size} designs: " + ", ".join(f"{n} {s}" for s, n in counts.items()),
