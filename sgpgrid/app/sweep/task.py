@@ -15,7 +15,8 @@ from pathlib import Path
 
 from sgpgrid.analysis.design import measure_design
 from sgpgrid.app.config import config_from_dict
-from sgpgrid.app.sweep.measures import DEGENERATE, FAILED, OK
+from sgpgrid._version import __version__
+from sgpgrid.app.sweep.measures import DEGENERATE, FAILED, MEASURES, OK
 from sgpgrid.errors import ConfigError, SgpgridError
 
 
@@ -45,10 +46,12 @@ class DesignTask:
 
     @property
     def key(self) -> str:
-        """A digest of everything the design's figures depend on."""
+        """A digest of everything the design's figures depend on, the version of sgpgrid
+        and the measures' names included (a record of another version is recomputed)."""
         text = json.dumps(
-            [self.mapping, self.fixed_orientation, self.margin_samples], sort_keys=True
-        )
+            [self.mapping, self.fixed_orientation, self.margin_samples, __version__,
+             list(MEASURES)], sort_keys=True,
+        )  # fmt: skip
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
