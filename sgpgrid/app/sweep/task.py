@@ -13,9 +13,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from sgpgrid._version import __version__
 from sgpgrid.analysis.design import measure_design
 from sgpgrid.app.config import config_from_dict
-from sgpgrid._version import __version__
 from sgpgrid.app.sweep.measures import DEGENERATE, FAILED, MEASURES, OK
 from sgpgrid.errors import ConfigError, SgpgridError
 
