@@ -146,7 +146,9 @@ def measure_design(
 
 
 def _in_memory(mechanism: Mechanism, grid: Grid, samples: int) -> dict:
-    state, _, _, _ = evaluate_box_counted(mechanism, grid)
+    # no interval test of the whole box first: a design's grid is never wholly outside the
+    # leg limits in practice, and the test costs as much as a small design's labelling
+    state, _, _, _ = evaluate_box_counted(mechanism, grid, skip=False)
     found = block_components(state)
     table = found.table
     largest = [found.local_label(table.largest(a)) for a, _ in _ASPECTS]
@@ -190,7 +192,7 @@ def _volumes(cells: dict, table: ComponentTable, grid: Grid) -> dict:
 def _fixed_volumes(mechanism: Mechanism, grid: Grid, orientation) -> dict:
     """Table 1's volumes on the grid's position axes at one orientation (in memory)."""
     fixed = Grid(grid.lower[:3], grid.upper[:3], grid.n[:3], orientation=orientation)
-    state, _, _, _ = evaluate_box_counted(mechanism, fixed)
+    state, _, _, _ = evaluate_box_counted(mechanism, fixed, skip=False)
     table = block_components(state).table
     figures = {}
     for aspect, name in _ASPECTS:
