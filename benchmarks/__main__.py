@@ -25,7 +25,7 @@ NOTES = ROOT / "benchmarks" / "notes.md"  # hand-written, kept across runs
 TABLES = (
     "evaluate", "engine", "label", "table1", "table2", "cluster", "estimate", "pathgrid",
     "adaptive", "plan", "certified", "clearance", "dk", "dk66", "assembly", "integrity", "read",
-    "red_team",
+    "sweep", "red_team",
 )  # fmt: skip
 
 
@@ -454,6 +454,10 @@ def bench_read(args):
 
 def bench_certified(args):
     _script("certified")
+
+
+def bench_sweep(args):
+    _script("sweep")
 
 
 def bench_red_team(args):

@@ -247,6 +247,7 @@ def test_another_definition_is_refused(swept):
     assert status == 2
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes(tmp_path):
     """SIGKILL while designs run: the rerun reuses every logged design and ends with the
     dataset of an uninterrupted sweep."""

@@ -46,6 +46,7 @@ def _same(a, b):
             np.testing.assert_array_equal(values, b.measures[name], err_msg=name)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_loses_nothing_finished(client, tmp_path):
     """One worker is killed once designs are logged: Dask reruns its designs elsewhere, and
     the sweep ends with the threads' dataset."""
