@@ -299,3 +299,34 @@ def test_a_failed_design_runs_again(tmp_path):
     again = run_sweep(load_sweep(path), progress=False, figures=False)
     assert (again.reused, again.computed) == (1, 1)
     _same(again.dataset, first.dataset)
+
+
+def test_a_second_sweep_into_the_same_output_is_refused(tmp_path):
+    """One process (or thread) writes a sweep's output at a time: the second gets the
+    lock's one-line refusal and changes nothing."""
+    import threading
+
+    from sgpgrid.errors import StoreLockedError
+    from sgpgrid.store import writer_lock
+
+    path = _sweep(tmp_path, {"grid.z[1]": [1.6, 2.0]})
+    spec = load_sweep(path)
+    held, release = threading.Event(), threading.Event()
+
+    def hold():
+        with writer_lock(spec.output):
+            held.set()
+            release.wait(30)
+
+    holder = threading.Thread(target=hold)
+    holder.start()
+    held.wait(30)
+    try:
+        with pytest.raises(StoreLockedError):
+            run_sweep(spec, progress=False)
+        assert not (tmp_path / "out" / records.MANIFEST).exists()
+    finally:
+        release.set()
+        holder.join()
+    status, out = run_cli("sweep", path, "--quiet", "--no-figures")
+    assert status == 0 and "2 designs (2 analysed now" in out
