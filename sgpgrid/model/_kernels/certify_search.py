@@ -52,6 +52,10 @@ PENDING = 32  # proven signs remembered before the start's sign is known
 AIM, GROWTH, CORE_SHARE = 0.8, 2.0, 1.0 / 16.0
 WHOLE = 0.75  # a forecast box over this share of its stretch takes the whole stretch
 WINDOW = 2.0  # a box inherits a window's enclosures only if it is at least 1 / WINDOW of it
+# the first box's radius: [0, 1/2], as few roadmap edges pass in one box that a failed first
+# box spanning [0, 1] would cost three (its core and two ends) where two halves pass; a motion
+# of zero length (a pose) takes the whole of [0, 1]
+FIRST = 0.25
 
 
 @serial
@@ -193,6 +197,15 @@ def _place(lo, hi, rho):
 
 
 @serial
+def _first_radius(a, b):
+    """The first box's forecast radius: FIRST, or 1/2 (all of [0, 1]) if ``a == b``."""
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return FIRST
+    return 0.5
+
+
+@serial
 def _push(stack, top, lo, hi, record, width):
     """Push the stretch ``[lo, hi]`` with the record of a window of that ``width``."""
     stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3] = lo, hi, record, width
@@ -220,7 +233,7 @@ def certify_segment(a, b, geo, lim, min_margin, max_boxes, method, scratch):
     nan = math.nan
     s0, waiting, records = 0, 0, 0
     top = _push(stack, 0, 0.0, 1.0, -1.0, math.inf)
-    boxes, lowest, rho = 0, math.inf, 0.5
+    boxes, lowest, rho = 0, math.inf, _first_radius(a, b)
     while top > 0:
         if boxes >= max_boxes:
             return UNDECIDED, s0, BOX_LIMIT, nan, 0.0, nan, boxes
