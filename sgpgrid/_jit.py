@@ -16,6 +16,9 @@ the chunk executor uses the same number of threads).
 from __future__ import annotations
 
 import numba
+from numba.core import types
+from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
 
 SERIAL_OPTIONS = {"nogil": True, "cache": True, "error_model": "numpy"}
 PARALLEL_OPTIONS = {"nogil": True, "cache": False, "parallel": True}
@@ -38,6 +41,29 @@ def inlined(function):
 def parallel(function):
     """Compile ``function`` lazily as a multi-threaded (``prange``) kernel."""
     return numba.njit(**PARALLEL_OPTIONS)(function)
+
+
+@intrinsic
+def borrowed(typingctx, array):
+    """The same array (data, shape, strides) without its memory's owner: jitted code does not
+    count references to it or to its views (each counted reference is an atomic increment
+    and decrement, a few nanoseconds, at every call that passes an array and every view).
+
+    For kernels that pass scratch arrays to many small kernels per item. The caller keeps
+    ``array`` alive for as long as the borrowed one is used, and nothing may store the
+    borrowed array or a view of it beyond that.
+    """
+    if not isinstance(array, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        source = make_array(array)(context, builder, value=args[0])
+        out = make_array(array)(context, builder)
+        populate_array(out, data=source.data, shape=source.shape, strides=source.strides,
+                       itemsize=source.itemsize, meminfo=None, parent=None)  # fmt: skip
+        return out._getvalue()
+
+    return array(array), codegen
 
 
 def num_threads() -> int:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from sgpgrid._jit import serial
+from sgpgrid._jit import borrowed, serial
 from sgpgrid.model._kernels.certify_enclose import (
     BOX,
     POINT,
@@ -229,7 +229,17 @@ def certify_segment(a, b, geo, lim, min_margin, max_boxes, method, scratch):
     certifies its core (the radius its test forecasts) if that is at least CORE_SHARE of it,
     and is cut in two at its point otherwise.
     """
-    mats, vecs, perm, stack, rec_mats, rec_vecs, pending = scratch
+    mats, vecs, perm, stack, rec_mats, rec_vecs, pending = (
+        borrowed(scratch[0]),
+        borrowed(scratch[1]),
+        borrowed(scratch[2]),
+        borrowed(scratch[3]),
+        borrowed(scratch[4]),
+        borrowed(scratch[5]),
+        borrowed(scratch[6]),
+    )
+    scratch = (mats, vecs, perm, stack, rec_mats, rec_vecs, pending)
+    a, b, geo, lim = borrowed(a), borrowed(b), borrowed(geo), borrowed(lim)
     nan = math.nan
     s0, waiting, records = 0, 0, 0
     top = _push(stack, 0, 0.0, 1.0, -1.0, math.inf)
