@@ -197,6 +197,15 @@ def _place(lo, hi, rho):
 
 
 @serial
+def borrowed_scratch(scratch):
+    """The scratch arrays, borrowed (:func:`sgpgrid._jit.borrowed`): the many stages of one
+    motion pass them and their views without counting references."""
+    mats, vecs, perm, stack, rec_mats, rec_vecs, pending = scratch
+    return (borrowed(mats), borrowed(vecs), borrowed(perm), borrowed(stack),
+            borrowed(rec_mats), borrowed(rec_vecs), borrowed(pending))  # fmt: skip
+
+
+@serial
 def _first_radius(a, b):
     """The first box's forecast radius: FIRST, or 1/2 (all of [0, 1]) if ``a == b``."""
     for i in range(a.shape[0]):
@@ -229,16 +238,8 @@ def certify_segment(a, b, geo, lim, min_margin, max_boxes, method, scratch):
     certifies its core (the radius its test forecasts) if that is at least CORE_SHARE of it,
     and is cut in two at its point otherwise.
     """
-    mats, vecs, perm, stack, rec_mats, rec_vecs, pending = (
-        borrowed(scratch[0]),
-        borrowed(scratch[1]),
-        borrowed(scratch[2]),
-        borrowed(scratch[3]),
-        borrowed(scratch[4]),
-        borrowed(scratch[5]),
-        borrowed(scratch[6]),
-    )
-    scratch = (mats, vecs, perm, stack, rec_mats, rec_vecs, pending)
+    scratch = borrowed_scratch(scratch)  # no reference counting below (sgpgrid._jit.borrowed)
+    mats, vecs, perm, stack, rec_mats, rec_vecs, pending = scratch
     a, b, geo, lim = borrowed(a), borrowed(b), borrowed(geo), borrowed(lim)
     nan = math.nan
     s0, waiting, records = 0, 0, 0

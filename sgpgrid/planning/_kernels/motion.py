@@ -40,8 +40,9 @@ import math
 
 import numpy as np
 
-from sgpgrid._jit import serial
+from sgpgrid._jit import borrowed, serial
 from sgpgrid.model._kernels.certify import CERTIFIED, certify_segment
+from sgpgrid.model._kernels.certify_search import borrowed_scratch
 from sgpgrid.model._kernels.kinematics import state_pose
 from sgpgrid.planning._kernels.cellset import find_cell, segment_closed_cost
 
@@ -150,10 +151,30 @@ def motion_cost(a, b, lower, spacing, shape, cells, weights):
 
 
 @serial
+def borrowed_arguments(geometry, weights, rule, scratch):
+    """``(geometry, weights, rule, scratch)`` with every array borrowed
+    (:func:`sgpgrid._jit.borrowed`): kernels that check many motions pass them on to the
+    walk and the certificate without counting references."""
+    lower, spacing, shape, cells = geometry
+    aspect, certified, geo, lim, min_margin, max_boxes, method, kinematics, per_cell = rule
+    base, platform, leg_min, leg_max = kinematics
+    kinematics = (borrowed(base), borrowed(platform), leg_min, leg_max)
+    return (
+        (borrowed(lower), borrowed(spacing), borrowed(shape), borrowed(cells)),
+        borrowed(weights),
+        (aspect, certified, borrowed(geo), borrowed(lim), min_margin, max_boxes, method,
+         kinematics, per_cell),
+        borrowed_scratch(scratch),
+    )  # fmt: skip
+
+
+@serial
 def edge_check(a, b, geometry, weights, rule, scratch):
     """``(cost, margin)`` of the motion ``a -> b``: its cost if valid (the walk in the
     component and the rule along it), else inf; the margin as :func:`rule_holds` gives it
     (0 if invalid)."""
+    a, b = borrowed(a), borrowed(b)
+    geometry, weights, rule, scratch = borrowed_arguments(geometry, weights, rule, scratch)
     lower, spacing, shape, cells = geometry
     cost = motion_cost(a, b, lower, spacing, shape, cells, weights)
     if not cost < np.inf:
@@ -169,6 +190,8 @@ def edges_serial(nodes, first, second, geometry, weights, rule, scratch, costs, 
     """:func:`edge_check` of the motions ``nodes[first[e]] -> nodes[second[e]]`` into
     ``costs`` and ``margins``, on one thread with its ``scratch``. Each edge is computed
     alone, so a batch cut into blocks over threads gives the same result."""
+    nodes = borrowed(nodes)
+    geometry, weights, rule, scratch = borrowed_arguments(geometry, weights, rule, scratch)
     for e in range(first.shape[0]):
         costs[e], margins[e] = edge_check(
             nodes[first[e]], nodes[second[e]], geometry, weights, rule, scratch
