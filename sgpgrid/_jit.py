@@ -45,13 +45,14 @@ def parallel(function):
 
 @intrinsic
 def borrowed(typingctx, array):
-    """The same array (data, shape, strides) without its memory's owner: jitted code does not
-    count references to it or to its views (each counted reference is an atomic increment
-    and decrement, a few nanoseconds, at every call that passes an array and every view).
+    """The same array (data, shape, strides) without its memory's owner, in jitted code: no
+    reference count is kept of it or of its views (each counted reference is an atomic
+    increment and decrement at every call that passes an array and at every view;
+    docs/design.md, Numba).
 
     For kernels that pass scratch arrays to many small kernels per item. The caller keeps
     ``array`` alive for as long as the borrowed one is used, and nothing may store the
-    borrowed array or a view of it beyond that.
+    borrowed array or a view of it beyond that (nor return it to Python).
     """
     if not isinstance(array, types.Array):
         return None
