@@ -260,7 +260,7 @@ def per_edge_micro(starts, ends, v_cert, v_samp, repeat: int) -> dict:
         kc.certify_serial(starts[k : k + 1], ends[k : k + 1], *cert_args, r, out, boxes)
 
     def edge(v, nodes, first):  # the motion nodes[0] -> nodes[1], len(first) times
-        edges_serial(nodes, first, first + 1, v.geometry, weights, v.motion_rule, scratch,
+        edges_serial(nodes, first, first + 1, v.geometry, weights, v.edge_rule, scratch,
                      costs, margins)  # fmt: skip
 
     zero = np.zeros(repeat, np.int64)
@@ -271,7 +271,7 @@ def per_edge_micro(starts, ends, v_cert, v_samp, repeat: int) -> dict:
     over_cert = _overhead(lambda: certificate(0, 0))
     over_edge = _overhead(
         lambda: edges_serial(
-            pair, none, none, v_cert.geometry, weights, v_cert.motion_rule, scratch, costs, margins
+            pair, none, none, v_cert.geometry, weights, v_cert.edge_rule, scratch, costs, margins
         )
     )
     micro = {"certificate": np.empty(n), "edge_certified": np.empty(n), "edge_sampled": np.empty(n)}
@@ -291,7 +291,7 @@ def _serial_batch(v, starts, ends, scratch):
     nodes = np.vstack([starts, ends])
     first = np.arange(n, dtype=np.int64)
     costs, margins = np.empty(n), np.empty(n)
-    args = (nodes, first, first + n, v.geometry, v.unit_weights, v.motion_rule, scratch)
+    args = (nodes, first, first + n, v.geometry, v.unit_weights, v.edge_rule, scratch)
     seconds = _cpu(lambda: edges_serial(*args, costs, margins))
     return np.isfinite(costs), seconds
 

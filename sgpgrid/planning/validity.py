@@ -132,6 +132,9 @@ class Validity:
             int(DEFAULT_MAX_BOXES), int(_certify.DEFAULT_METHOD), kinematics,
             self.samples_per_cell,
         )  # fmt: skip
+        # check_edges wants costs, not margins: the certificate may skip bounds the decision
+        # does not need (DECIDE, docs/model.md 14.5); the outcome is the same
+        self._edge_rule = self._rule[:6] + (self._rule[6] | _certify.DECIDE,) + self._rule[7:]
         self._local = threading.local()  # one certificate scratch per calling thread
         self._unit_weights = None
         self._cell_margins = None
@@ -180,6 +183,12 @@ class Validity:
         min_margin, max_boxes, method, kinematics, samples_per_cell)``
         (:mod:`sgpgrid.planning._kernels.motion`)."""
         return self._rule
+
+    @property
+    def edge_rule(self) -> tuple:
+        """:attr:`motion_rule` as :meth:`check_edges` uses it: the same decisions, and no
+        margin bound beyond the one that decides (the certificate's ``DECIDE``)."""
+        return self._edge_rule
 
     @property
     def geometry(self) -> tuple:
@@ -315,17 +324,20 @@ class Validity:
 
     def check_edges(self, nodes, first, second, weights=None) -> np.ndarray:
         """:meth:`cost` of every motion ``nodes[first[e]] -> nodes[second[e]]`` (parallel)."""
-        return self.check_edge_margins(nodes, first, second, weights)[0]
+        return self._edges(nodes, first, second, weights, self._edge_rule)[0]
 
     def check_edge_margins(self, nodes, first, second, weights=None):
         """:meth:`check_edges` and :meth:`motion_margin` of every motion: ``(costs,
         margins)``."""
+        return self._edges(nodes, first, second, weights, self._rule)
+
+    def _edges(self, nodes, first, second, weights, rule):
         nodes = _poses(nodes)
         first = np.ascontiguousarray(first, np.int64)
         second = np.ascontiguousarray(second, np.int64)
         if first.size == 0:
             return np.zeros(0), np.zeros(0)
-        geometry, weights, rule = self.motion_check_arguments(self._weights_or_unit(weights))
+        geometry, weights, _ = self.motion_check_arguments(self._weights_or_unit(weights))
         n = first.size
         costs, margins = np.empty(n), np.empty(n)
 

@@ -11,7 +11,15 @@ from planning_helpers import assert_certified
 
 from sgpgrid import paper
 from sgpgrid.errors import InvalidPoseError
-from sgpgrid.model.certify import CERTIFIED, certify_motion, margin
+from sgpgrid.model._kernels import certify as kc
+from sgpgrid.model.certify import (
+    CERTIFIED,
+    DEFAULT_MAX_BOXES,
+    certify_motion,
+    certify_motions,
+    margin,
+    motion_arrays,
+)
 from sgpgrid.planning import Planner, Validity, plan
 
 # the 21^6 grid: pointless without the JIT, so not in `make coverage`
@@ -90,6 +98,42 @@ def test_the_validity_margins_are_the_models(largest):
         bound = validity.motion_margin(a, b)
         assert bound == certify_motion(validity.mechanism, a, b).margin
         assert 0 < bound <= min(validity.margin(a), validity.margin(b))
+
+
+def test_roadmap_edges_are_decided_as_with_every_margin_bound(largest, crossing_motions):
+    """``check_edges`` (the certificate's DECIDE: a box's SLOPE bound only where the others
+    do not certify it) accepts exactly the motions ``check_edge_margins`` (every bound) does,
+    at the same costs; each accepted one is certified by the model with that margin bound."""
+    for aspect in (1, -1):
+        validity = largest[aspect][0]
+        rng = np.random.default_rng(11 + aspect)
+        n = 300
+        a = validity.cell_poses(rng.integers(0, len(validity.component), n))
+        b = a + rng.uniform(-1.5, 1.5, a.shape) * validity.component.spacing  # roadmap-like
+        nodes, first = np.vstack([a, b]), np.arange(n)
+        costs = validity.check_edges(nodes, first, first + n)
+        full, margins = validity.check_edge_margins(nodes, first, first + n)
+        np.testing.assert_array_equal(costs, full)
+        accepted = np.isfinite(costs)
+        assert 20 < accepted.sum() < n - 20, accepted.sum()  # both kinds, in numbers
+        model = certify_motions(validity.mechanism, a[accepted], b[accepted])
+        assert np.all(model.outcome == CERTIFIED) and np.all(model.sign == aspect)
+        np.testing.assert_array_equal(margins[accepted], model.margin)
+        # the same boxes too, on longer motions: each box decided as with every bound (and
+        # not as with PERRON alone: SLOPE decides some boxes)
+        far = a + rng.uniform(-5.0, 5.0, a.shape) * validity.component.spacing
+        runs = {}
+        for method in (kc.DEFAULT_METHOD, kc.DEFAULT_METHOD | kc.DECIDE, kc.PERRON):
+            out, boxes = np.zeros((n, 6)), np.zeros(n, np.int64)
+            kc.certify_serial(a, far, *motion_arrays(validity.mechanism), 0.0,
+                              DEFAULT_MAX_BOXES, method, 1, out, boxes)  # fmt: skip
+            runs[method] = (out[:, :4], boxes)
+        decide, full = runs[kc.DEFAULT_METHOD | kc.DECIDE], runs[kc.DEFAULT_METHOD]
+        np.testing.assert_array_equal(decide[0], full[0])
+        np.testing.assert_array_equal(decide[1], full[1])
+        assert not np.array_equal(runs[kc.PERRON][1], full[1])
+    for validity, a, b, _ in crossing_motions:
+        assert validity.check_edges(np.stack([a, b]), [0], [1])[0] == math.inf
 
 
 def test_min_margin_is_kept_along_the_whole_path(eq17, largest):

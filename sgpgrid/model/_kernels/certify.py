@@ -24,6 +24,7 @@ from sgpgrid._jit import parallel, serial
 from sgpgrid.model._kernels import intervals as iv
 from sgpgrid.model._kernels.certify_layout import CM, DI, KMID, LU, N_MATS, N_VECS, XM, YM
 from sgpgrid.model._kernels.certify_regularity import ALL_METHODS as ALL_METHODS
+from sgpgrid.model._kernels.certify_regularity import DECIDE as DECIDE
 from sgpgrid.model._kernels.certify_regularity import DEFAULT_METHOD as DEFAULT_METHOD
 from sgpgrid.model._kernels.certify_regularity import INTERSECTED as INTERSECTED
 from sgpgrid.model._kernels.certify_regularity import LIPSCHITZ as LIPSCHITZ

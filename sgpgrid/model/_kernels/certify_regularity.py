@@ -53,6 +53,9 @@ from sgpgrid.model._kernels.intervals import down, up
 TAYLOR, NAIVE, MEAN_VALUE, INTERSECTED, LIPSCHITZ, SLOPE, PERRON = 1, 2, 4, 8, 16, 32, 64
 ALL_METHODS = 127
 DEFAULT_METHOD = PERRON | SLOPE
+# not a bound: with min_margin 0, run SLOPE only where the others do not certify the box (the
+# planner's roadmap edges need the decision, not the best margin bound: docs/model.md 14.5)
+DECIDE = 128
 PERRON_STEPS = 2  # power steps for the scaling vector of PERRON
 
 
@@ -260,7 +263,8 @@ def box_margin(mats, vecs, perm, r, method, slack, point_lo, hat_delta):
     smallest delta of a regularity test (inf if none ran), for the forecast of the box's
     radius (docs/model.md 14.4, 14.5). Every chosen bound runs, even when one already
     certifies the box: the motion's margin bound is the best of them (SLOPE's is the
-    tightest on short boxes)."""
+    tightest on short boxes); only the search's DECIDE leaves SLOPE out where the others
+    certify the box (:func:`~sgpgrid.model._kernels.certify_search._box_stage`)."""
     _mid_rad(mats[DLO], mats[DHI], mats[DMID], mats[DRAD])
     x, y, pe = mats[XM], mats[YM], iv.PRODUCT_ERROR
     delta = math.inf

@@ -33,9 +33,12 @@ from sgpgrid.model._kernels.certify_layout import (
     SC,
 )
 from sgpgrid.model._kernels.certify_regularity import (
+    DECIDE,
     INTERSECTED,
     NAIVE,
+    SLOPE,
     _point_margins,
+    _slope_margin,
     box_margin,
     point_test,
 )
@@ -81,7 +84,9 @@ def _box_stage(lim, r, min_margin, method, mats, vecs, perm, point):
     ``(bound, share)``: the proven margin lower bound of K_n over the box if it is certified
     (every leg inside, every K_n(t) regular, so with the sign at t_m, and margin >=
     min_margin), else 0; and the forecast of the radius that would just pass, as a share of
-    ``r`` (first order in r, docs/model.md 14.5)."""
+    ``r`` (first order in r, docs/model.md 14.5). With DECIDE in ``method`` and no
+    min_margin, SLOPE runs only if the other bounds do not certify the box: the same
+    decision and forecast, perhaps a lower bound (docs/model.md 14.4)."""
     low_j, hat, slack = point
     leg_slack, spread, factor = box_legs(vecs, lim, r)
     if not leg_slack > 0.0:
@@ -89,7 +94,11 @@ def _box_stage(lim, r, min_margin, method, mats, vecs, perm, point):
         return 0.0, point_slack / spread if point_slack > 0.0 and spread > 0.0 else 0.0
     share = point_slack_share(_point_slack(vecs, lim), leg_slack)
     target = max(min_margin, 0.0) * factor
-    bound_j, delta = box_margin(mats, vecs, perm, r, method, slack, low_j, hat)
+    lazy = (method & DECIDE) != 0 and (method & SLOPE) != 0 and not target > 0.0
+    bound_j, delta = box_margin(mats, vecs, perm, r, method & ~SLOPE if lazy else method, slack,
+                                low_j, hat)  # fmt: skip
+    if lazy and not down(bound_j / factor) > 0.0:  # the decision SLOPE could change
+        bound_j = max(bound_j, _slope_margin(mats, vecs, perm, r, hat))
     if delta > 0.0:
         share = min(share, 1.0 / delta)  # the test's delta grows about linearly in r
     if target > 0.0 and bound_j > 0.0 and low_j > target and bound_j < low_j:  # regular
