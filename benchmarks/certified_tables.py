@@ -361,10 +361,10 @@ def targets_block(out: dict, args):
     f = objective_figures(out, tuple(ASPECTS))
     m, n = f["margin"], f["length"]
     rows = [
-        ["certified check: median us per roadmap edge, one core (certificate alone; the "
-         "planner's whole edge check)", f"<= {TARGET_MICRO:g} us",
-         f"{fmt_us(cert_us)} us; {fmt_us(edge_us)} us", f"sampled edge check {fmt_us(samp_us)} us",
-         verdict(cert_us <= TARGET_MICRO)],
+        ["certified check: median us per roadmap edge, one core (the planner's whole edge "
+         "check, the target's figure; the certificate alone)", f"<= {TARGET_MICRO:g} us",
+         f"{fmt_us(edge_us)} us; {fmt_us(cert_us)} us", f"sampled edge check {fmt_us(samp_us)} us",
+         verdict(edge_us <= TARGET_MICRO)],
         ["first path, 200 pairs: certified median / sampled median", f"<= {TARGET_FIRST:g}x",
          f"{times(first['certified'] / first['sampled'])} ({fmt_time(first['certified'])}; "
          f"per pair {times(pair_ratio(out))})", f"sampled {fmt_time(first['sampled'])}",
