@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from sgpgrid._jit import serial
+from sgpgrid._jit import borrowed, serial
 from sgpgrid.model._kernels.certify_enclose import (
     BOX,
     POINT,
@@ -33,9 +33,12 @@ from sgpgrid.model._kernels.certify_layout import (
     SC,
 )
 from sgpgrid.model._kernels.certify_regularity import (
+    DECIDE,
     INTERSECTED,
     NAIVE,
+    SLOPE,
     _point_margins,
+    _slope_margin,
     box_margin,
     point_test,
 )
@@ -52,6 +55,10 @@ PENDING = 32  # proven signs remembered before the start's sign is known
 AIM, GROWTH, CORE_SHARE = 0.8, 2.0, 1.0 / 16.0
 WHOLE = 0.75  # a forecast box over this share of its stretch takes the whole stretch
 WINDOW = 2.0  # a box inherits a window's enclosures only if it is at least 1 / WINDOW of it
+# the first box's radius: [0, 1/2], as few roadmap edges pass in one box that a failed first
+# box spanning [0, 1] would cost three (its core and two ends) where two halves pass; a motion
+# of zero length (a pose) takes the whole of [0, 1]
+FIRST = 0.25
 
 
 @serial
@@ -77,7 +84,9 @@ def _box_stage(lim, r, min_margin, method, mats, vecs, perm, point):
     ``(bound, share)``: the proven margin lower bound of K_n over the box if it is certified
     (every leg inside, every K_n(t) regular, so with the sign at t_m, and margin >=
     min_margin), else 0; and the forecast of the radius that would just pass, as a share of
-    ``r`` (first order in r, docs/model.md 14.5)."""
+    ``r`` (first order in r, docs/model.md 14.5). With DECIDE in ``method`` and no
+    min_margin, SLOPE runs only if the other bounds do not certify the box: the same
+    decision and forecast, perhaps a lower bound (docs/model.md 14.4)."""
     low_j, hat, slack = point
     leg_slack, spread, factor = box_legs(vecs, lim, r)
     if not leg_slack > 0.0:
@@ -85,7 +94,11 @@ def _box_stage(lim, r, min_margin, method, mats, vecs, perm, point):
         return 0.0, point_slack / spread if point_slack > 0.0 and spread > 0.0 else 0.0
     share = point_slack_share(_point_slack(vecs, lim), leg_slack)
     target = max(min_margin, 0.0) * factor
-    bound_j, delta = box_margin(mats, vecs, perm, r, method, slack, low_j, hat)
+    lazy = (method & DECIDE) != 0 and (method & SLOPE) != 0 and not target > 0.0
+    bound_j, delta = box_margin(mats, vecs, perm, r, method & ~SLOPE if lazy else method, slack,
+                                low_j, hat)  # fmt: skip
+    if lazy and not down(bound_j / factor) > 0.0:  # the decision SLOPE could change
+        bound_j = max(bound_j, _slope_margin(mats, vecs, perm, r, hat))
     if delta > 0.0:
         share = min(share, 1.0 / delta)  # the test's delta grows about linearly in r
     if target > 0.0 and bound_j > 0.0 and low_j > target and bound_j < low_j:  # regular
@@ -193,6 +206,24 @@ def _place(lo, hi, rho):
 
 
 @serial
+def borrowed_scratch(scratch):
+    """The scratch arrays, borrowed (:func:`sgpgrid._jit.borrowed`): the many stages of one
+    motion pass them and their views without counting references."""
+    mats, vecs, perm, stack, rec_mats, rec_vecs, pending = scratch
+    return (borrowed(mats), borrowed(vecs), borrowed(perm), borrowed(stack),
+            borrowed(rec_mats), borrowed(rec_vecs), borrowed(pending))  # fmt: skip
+
+
+@serial
+def _first_radius(a, b):
+    """The first box's forecast radius: FIRST, or 1/2 (all of [0, 1]) if ``a == b``."""
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return FIRST
+    return 0.5
+
+
+@serial
 def _push(stack, top, lo, hi, record, width):
     """Push the stretch ``[lo, hi]`` with the record of a window of that ``width``."""
     stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3] = lo, hi, record, width
@@ -216,11 +247,13 @@ def certify_segment(a, b, geo, lim, min_margin, max_boxes, method, scratch):
     certifies its core (the radius its test forecasts) if that is at least CORE_SHARE of it,
     and is cut in two at its point otherwise.
     """
+    scratch = borrowed_scratch(scratch)  # no reference counting below (sgpgrid._jit.borrowed)
     mats, vecs, perm, stack, rec_mats, rec_vecs, pending = scratch
+    a, b, geo, lim = borrowed(a), borrowed(b), borrowed(geo), borrowed(lim)
     nan = math.nan
     s0, waiting, records = 0, 0, 0
     top = _push(stack, 0, 0.0, 1.0, -1.0, math.inf)
-    boxes, lowest, rho = 0, math.inf, 0.5
+    boxes, lowest, rho = 0, math.inf, _first_radius(a, b)
     while top > 0:
         if boxes >= max_boxes:
             return UNDECIDED, s0, BOX_LIMIT, nan, 0.0, nan, boxes
