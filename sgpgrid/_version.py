@@ -1,3 +1,3 @@
 """The package version, in the base layer so that the store can record it."""
 
-__version__ = "1.1.0"
+__version__ = "1.2.0"
