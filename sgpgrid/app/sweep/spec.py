@@ -22,7 +22,6 @@ from sgpgrid.app.config_sections import ConfigErrors, check_degrees, number, vec
 from sgpgrid.app.outputs import output_problem
 from sgpgrid.app.sweep.measures import MEASURES
 from sgpgrid.app.sweep.values import MAX_DESIGNS, SAMPLERS, value_range
-from sgpgrid.errors import ConfigError
 from sgpgrid.workspace.grid import short_repr
 
 COMBINE = ("grid", "zip")
@@ -377,8 +376,3 @@ def _positive_int(value, key: str, err: ConfigErrors) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 2**53:
         raise err(key, f"must be a positive integer, got {short_repr(value)}")
     return int(value)
-
-
-def check_config_error(exc: ConfigError) -> str:
-    """A design's config error as its reason in the dataset (the source prefix removed)."""
-    return str(exc).split(": ", 1)[-1][:300]

@@ -49,7 +49,7 @@ def write_zarr(dataset: SweepDataset, path: Path) -> Path:
         attrs = {"long_name": label, "units": unit, **extra}
         _array(group, name, dataset.measures[name], dims, attrs, fill=math.nan)
     for name in ("status", "reason"):
-        _array(group, name, dataset.__getattribute__(name), dims, extra)
+        _array(group, name, getattr(dataset, name), dims, extra)
     with warnings.catch_warnings():  # zarr warns that consolidation is not in the v3 spec
         warnings.simplefilter("ignore")
         zarr.consolidate_metadata(str(building))
