@@ -78,8 +78,10 @@ def run_sweep(
             if log is not None:
                 log.append(record)
             bar.update()
-    dataset = dataset_from_records(spec, [done[i] for i in range(len(tasks))])
-    files = [] if spec.output is None else write_outputs(dataset, spec.output, figures=figures)
+        bar.close()
+        dataset = dataset_from_records(spec, [done[i] for i in range(len(tasks))])
+        # under the writer lock still: a second sweep of this output waits until they are written
+        files = [] if spec.output is None else write_outputs(dataset, spec.output, figures=figures)
     return SweepRun(dataset, files, len(pending), reused)
 
 
